@@ -1,0 +1,34 @@
+"""jaxbokeh: differentiable ray tracing through real aspheric lenses, for bokeh.
+
+Units: millimetres, nanometres for wavelengths; z = 0 at the first lens vertex, +z toward
+the image; radii signed as in patents (+: centre of curvature on the image side).
+"""
+
+from jaxbokeh.io import (
+    Prescription,
+    PrescriptionError,
+    RaysFileError,
+    SurfaceSpec,
+    load_lens,
+    load_prescription,
+    load_rays,
+    parse_prescription,
+)
+from jaxbokeh.lens import (
+    LensSystem,
+    ParaxialData,
+    focus_at_infinity,
+    lens_from_prescription,
+    paraxial,
+)
+from jaxbokeh.solvers import Bisection, FalsePosition
+from jaxbokeh.trace import Rays, TraceResult, collimated_grid, status, trace
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Bisection", "FalsePosition", "LensSystem", "ParaxialData", "Prescription",
+    "PrescriptionError", "Rays", "RaysFileError", "SurfaceSpec", "TraceResult",
+    "collimated_grid", "focus_at_infinity", "lens_from_prescription", "load_lens", "load_prescription",
+    "load_rays", "paraxial", "status", "trace",
+]

@@ -1,0 +1,15 @@
+"""Reading prescriptions, lenses and rays from files."""
+
+from jaxbokeh.io._lens_io import RaysFileError, load_lens, load_rays
+from jaxbokeh.io._prescription import (
+    Prescription,
+    PrescriptionError,
+    SurfaceSpec,
+    load_prescription,
+    parse_prescription,
+)
+
+__all__ = [
+    "Prescription", "PrescriptionError", "RaysFileError", "SurfaceSpec", "load_lens",
+    "load_prescription", "load_rays", "parse_prescription",
+]

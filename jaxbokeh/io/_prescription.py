@@ -1,0 +1,286 @@
+"""Lens data sheets (YAML): reading, eager validation, and the plain-Python prescription.
+
+The format is documented in the README ("Lens prescriptions"). Units are millimetres;
+surfaces are listed from the object side to the image side; `thickness` is the axial
+distance to the next surface (for the last surface: to the image plane); `material` is
+the medium after the surface. Every problem found in a file is collected and reported in
+one `PrescriptionError` naming the file, the key path and the offending value.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import pathlib
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+import yaml
+
+__all__ = ["Prescription", "PrescriptionError", "SurfaceSpec", "load_prescription", "parse_prescription"]
+
+_TOP_KEYS = {"name", "surfaces", "image_distance", "object_index"}
+_INFO_TOP_KEYS = {
+    "id", "kind", "notes", "source", "reference", "schema", "patent", "commercial_lens",
+    "paraxial_check_by_us", "description", "units",
+}
+_SURFACE_KEYS = {"radius", "thickness", "material", "semi_diameter", "conic", "aspheric", "stop"}
+_INFO_SURFACE_KEYS = {"id", "kind", "notes", "thickness_variable", "label", "comment"}
+_MATERIAL_KEYS = {"nd", "vd"}
+_INFO_MATERIAL_KEYS = {"glass", "nd_vd_origin", "catalog", "notes"}
+_MAX_POWER = 30
+
+
+class PrescriptionError(ValueError):
+    """A lens file or mapping that cannot be turned into a lens; lists every problem."""
+
+    def __init__(self, source: str, problems: list[str]):
+        self.source = source
+        self.problems = list(problems)
+        lines = [f"{source}: {p}" for p in self.problems]
+        head = f"{len(self.problems)} problem(s) in lens prescription {source}:"
+        super().__init__("\n".join([head, *lines]))
+
+
+@dataclasses.dataclass(frozen=True)
+class SurfaceSpec:
+    """One refracting (or dummy) surface as written in a data sheet; lengths in mm."""
+
+    radius: float | None
+    thickness: float
+    nd: float = 1.0
+    vd: float | None = None
+    semi_diameter: float = math.inf
+    conic: float = 0.0
+    aspheric: Mapping[int, float] = dataclasses.field(default_factory=dict)
+    stop: bool = False
+    label: str = ""
+
+    @property
+    def curvature(self) -> float:
+        return 0.0 if self.radius is None else 1.0 / self.radius
+
+    @property
+    def is_aspheric(self) -> bool:
+        return any(v != 0.0 for v in self.aspheric.values())
+
+
+@dataclasses.dataclass(frozen=True)
+class Prescription:
+    """A validated lens prescription: surfaces from object to image, all lengths in mm."""
+
+    name: str
+    surfaces: tuple[SurfaceSpec, ...]
+    source: str = "<mapping>"
+    object_index: float = 1.0
+    metadata: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+    notes: tuple[str, ...] = ()  # adjustments made while loading (e.g. clipped apertures)
+
+    @property
+    def stop_index(self) -> int:
+        return next(i for i, s in enumerate(self.surfaces) if s.stop)
+
+
+def load_prescription(path: str | pathlib.Path) -> Prescription:
+    """Read and validate a YAML lens data sheet (safe loader)."""
+    path = pathlib.Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as e:
+        raise PrescriptionError(str(path), [f"cannot read file: {e.strerror}"]) from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        raise PrescriptionError(str(path), [f"not valid YAML: {e}"]) from None
+    return parse_prescription(data, source=str(path))
+
+
+def parse_prescription(data: Any, source: str = "<mapping>") -> Prescription:
+    """Validate a mapping in the data-sheet format; raise one error listing every problem."""
+    problems: list[str] = []
+    if not isinstance(data, Mapping):
+        raise PrescriptionError(source, [f"expected a mapping at the top level, got {_show(data)}"])
+    for key in data:
+        if key not in _TOP_KEYS | _INFO_TOP_KEYS:
+            problems.append(f"{key}: unknown top-level key (allowed: {', '.join(sorted(_TOP_KEYS))})")
+    object_index = _number(data, "object_index", "object_index", problems, default=1.0)
+    if object_index is not None and object_index < 1.0:
+        problems.append(f"object_index: refractive index must be >= 1, got {object_index!r}")
+    raw = data.get("surfaces")
+    surfaces: list[SurfaceSpec] = []
+    notes: list[str] = []
+    if not isinstance(raw, list) or not raw:
+        problems.append(f"surfaces: expected a non-empty list of surfaces, got {_show(raw)}")
+    else:
+        for i, item in enumerate(raw):
+            spec = _parse_surface(item, f"surfaces[{i}]", problems)
+            if spec is not None:
+                surfaces.append(spec)
+        stops = [i for i, s in enumerate(surfaces) if s.stop]
+        if len(surfaces) == len(raw):
+            if not stops:
+                problems.append("surfaces: no surface has 'stop: true' (the aperture stop is required)")
+            elif len(stops) > 1:
+                problems.append(f"surfaces: more than one stop, at indices {stops}")
+            _check_crossings(surfaces, object_index or 1.0, problems, notes)
+    name = data.get("name", pathlib.Path(source).stem)
+    if problems:
+        raise PrescriptionError(source, problems)
+    meta = {k: data[k] for k in data if k in _INFO_TOP_KEYS}
+    return Prescription(str(name), tuple(surfaces), source, float(object_index), meta, tuple(notes))
+
+
+def _show(value: Any) -> str:
+    return f"{type(value).__name__} {value!r}" if value is not None else "nothing (null/missing)"
+
+
+def _number(m: Mapping, key: str, path: str, problems: list[str], default: Any = ..., allow_none=False):
+    if key not in m:
+        if default is ...:
+            problems.append(f"{path}: missing required key")
+            return None
+        return default
+    v = m[key]
+    if v is None and allow_none:
+        return None
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        problems.append(f"{path}: expected a number, got {_show(v)}")
+        return None
+    if not math.isfinite(v):
+        problems.append(f"{path}: expected a finite number, got {v!r}")
+        return None
+    return float(v)
+
+
+def _parse_surface(item: Any, path: str, problems: list[str]) -> SurfaceSpec | None:
+    if not isinstance(item, Mapping):
+        problems.append(f"{path}: expected a mapping of surface keys, got {_show(item)}")
+        return None
+    n0 = len(problems)
+    for key in item:
+        if key not in _SURFACE_KEYS | _INFO_SURFACE_KEYS:
+            problems.append(f"{path}.{key}: unknown surface key (allowed: {', '.join(sorted(_SURFACE_KEYS))})")
+    radius = _number(item, "radius", f"{path}.radius", problems, allow_none=True)
+    if radius == 0.0:
+        problems.append(f"{path}.radius: radius 0 is not a surface (use null for flat), got 0")
+    thickness = _number(item, "thickness", f"{path}.thickness", problems)
+    sd = _number(item, "semi_diameter", f"{path}.semi_diameter", problems)
+    if sd is not None and sd <= 0:
+        problems.append(f"{path}.semi_diameter: must be > 0, got {sd!r}")
+    conic = _number(item, "conic", f"{path}.conic", problems, default=0.0)
+    nd, vd = _parse_material(item.get("material"), f"{path}.material", problems)
+    aspheric = _parse_aspheric(item.get("aspheric"), f"{path}.aspheric", problems)
+    stop = item.get("stop", False)
+    if not isinstance(stop, bool):
+        problems.append(f"{path}.stop: expected true or false, got {_show(stop)}")
+    if len(problems) > n0:
+        return None
+    c = 0.0 if radius is None else 1.0 / radius
+    if (1.0 + conic) * c * c * sd * sd > 1.0:
+        rmax = 1.0 / (abs(c) * math.sqrt(1.0 + conic))
+        problems.append(
+            f"{path}.semi_diameter: {sd!r} lies beyond the conic's domain "
+            f"(1 - (1+k) c^2 r^2 < 0 for r > {rmax:.6g} mm with radius {radius!r}, conic {conic!r})"
+        )
+        return None
+    label = str(item.get("id", ""))
+    return SurfaceSpec(radius, thickness, nd, vd, sd, conic, aspheric, stop, label)
+
+
+def _parse_material(m: Any, path: str, problems: list[str]) -> tuple[float, float | None]:
+    if m is None:
+        return 1.0, None
+    if not isinstance(m, Mapping):
+        problems.append(f"{path}: expected null (air) or a mapping with nd and vd, got {_show(m)}")
+        return 1.0, None
+    for key in m:
+        if key not in _MATERIAL_KEYS | _INFO_MATERIAL_KEYS:
+            problems.append(f"{path}.{key}: unknown material key (allowed: nd, vd, glass)")
+    if "nd" not in m:
+        glass = m.get("glass")
+        extra = f" (glass name {glass!r} given; catalogs are not supported yet)" if glass else ""
+        problems.append(f"{path}.nd: missing required key{extra}")
+        return 1.0, None
+    nd = _number(m, "nd", f"{path}.nd", problems)
+    vd = _number(m, "vd", f"{path}.vd", problems, default=None, allow_none=True)
+    if nd is not None and nd < 1.0:
+        problems.append(f"{path}.nd: refractive index must be >= 1, got {nd!r}")
+    if vd is not None and vd <= 0:
+        problems.append(f"{path}.vd: Abbe number must be > 0, got {vd!r}")
+    return (nd if nd is not None else 1.0), vd
+
+
+def _parse_aspheric(a: Any, path: str, problems: list[str]) -> dict[int, float]:
+    if a is None:
+        return {}
+    if not isinstance(a, Mapping):
+        problems.append(f"{path}: expected a mapping {{power: coefficient}}, got {_show(a)}")
+        return {}
+    out: dict[int, float] = {}
+    for key, value in a.items():
+        try:
+            power = int(str(key).upper().lstrip("A"))
+        except ValueError:
+            power = -1
+        if power < 1 or power > _MAX_POWER:
+            problems.append(f"{path}.{key}: power must be an integer in 1..{_MAX_POWER}, got {key!r}")
+            continue
+        v = _number(a, key, f"{path}.{key}", problems)
+        if v is not None:
+            out[power] = v
+    return out
+
+
+def _marginal_heights(surfaces: list[SurfaceSpec], object_index: float) -> np.ndarray:
+    """|y| of the paraxial marginal ray (object at infinity, filling the stop) per surface."""
+    y, u, n = 1.0, 0.0, object_index
+    ys = []
+    for i, s in enumerate(surfaces):
+        if i:
+            y = y + surfaces[i - 1].thickness * u
+        c = s.curvature + 2 * s.aspheric.get(2, 0.0)
+        u = (n * u - y * (s.nd - n) * c) / s.nd
+        n = s.nd
+        ys.append(y)
+    ys = np.abs(np.array(ys))
+    stop = next((i for i, s in enumerate(surfaces) if s.stop), None)
+    if stop is None or ys[stop] == 0:
+        return np.zeros(len(surfaces))
+    return ys * surfaces[stop].semi_diameter / ys[stop]
+
+
+def _check_crossings(surfaces: list[SurfaceSpec], object_index: float, problems, notes):
+    """Neighbouring surfaces must not cross inside their clear apertures.
+
+    Crossing inside the axial beam (paraxial marginal ray filling the stop) is an error.
+    Crossing only between the beam and the stated semi-diameters (data sheets often list
+    one diameter for a whole group) clips both semi-diameters to the crossing radius, with
+    a note: rays cannot pass there in the real lens either.
+    """
+    from jaxbokeh.surfaces._numpy_sag import sag_numpy
+
+    beam = _marginal_heights(surfaces, object_index)
+    for i in range(len(surfaces) - 1):
+        a, b = surfaces[i], surfaces[i + 1]
+        rmax = min(a.semi_diameter, b.semi_diameter)
+        r = np.linspace(0.0, rmax, 1025)
+        gap = a.thickness + sag_numpy(b, r) - sag_numpy(a, r)
+        bad = np.nonzero(gap < -1e-9)[0]
+        if not bad.size:
+            continue
+        rx = float(r[max(bad[0] - 1, 0)])
+        worst = int(np.argmin(gap))
+        if bad[0] == 0 or rx <= max(beam[i], beam[i + 1]):
+            problems.append(
+                f"surfaces[{i}].thickness: surfaces {i} and {i + 1} cross inside their apertures "
+                f"(axial gap {gap[worst]:.6g} mm at r = {r[worst]:.6g} mm with thickness {a.thickness!r})"
+            )
+            continue
+        notes.append(
+            f"surfaces[{i}] and surfaces[{i + 1}] meet at r = {rx:.4g} mm, inside the stated "
+            f"semi-diameters ({a.semi_diameter:g}, {b.semi_diameter:g}) but outside the axial beam: "
+            f"both clipped to {rx:.4g} mm"
+        )
+        surfaces[i] = dataclasses.replace(a, semi_diameter=min(a.semi_diameter, rx))
+        surfaces[i + 1] = dataclasses.replace(b, semi_diameter=min(b.semi_diameter, rx))

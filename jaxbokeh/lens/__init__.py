@@ -1,0 +1,16 @@
+"""Lens systems as pytrees, their construction from prescriptions, and paraxial data."""
+
+from jaxbokeh.lens._build import lens_from_prescription
+from jaxbokeh.lens._paraxial import ParaxialData, focus_at_infinity, paraxial, paraxial_trace
+from jaxbokeh.lens._system import (
+    C_LINE_NM,
+    D_LINE_NM,
+    F_LINE_NM,
+    LensSystem,
+    cauchy_index,
+)
+
+__all__ = [
+    "C_LINE_NM", "D_LINE_NM", "F_LINE_NM", "LensSystem", "ParaxialData", "cauchy_index",
+    "focus_at_infinity", "lens_from_prescription", "paraxial", "paraxial_trace",
+]

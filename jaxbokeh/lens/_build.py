@@ -1,0 +1,62 @@
+"""Building a `LensSystem` pytree from a validated `Prescription`."""
+
+from __future__ import annotations
+
+import math
+
+import jax.numpy as jnp
+import numpy as np
+
+from jaxbokeh.io._prescription import Prescription
+from jaxbokeh.lens._system import LensSystem
+from jaxbokeh.solvers._proxy import build_proxy
+
+__all__ = ["lens_from_prescription"]
+
+
+def _coefficient_arrays(surfaces):
+    even_pows = [p for s in surfaces for p in s.aspheric if p % 2 == 0 and s.aspheric[p] != 0]
+    odd_pows = [p for s in surfaces for p in s.aspheric if p % 2 == 1 and s.aspheric[p] != 0]
+    ne = max(even_pows, default=0) // 2
+    no = (max(odd_pows, default=-1) + 1) // 2
+    even = np.zeros((len(surfaces), ne))
+    odd = np.zeros((len(surfaces), no))
+    for i, s in enumerate(surfaces):
+        for p, a in s.aspheric.items():
+            if p % 2 == 0 and ne:
+                even[i, p // 2 - 1] = a
+            elif p % 2 == 1 and no:
+                odd[i, (p - 1) // 2] = a
+    return even, odd
+
+
+def lens_from_prescription(p: Prescription, dtype=jnp.float32) -> LensSystem:
+    """Stack a prescription's surfaces into arrays; proxies for aspheres in float64."""
+    s = p.surfaces
+    even, odd = _coefficient_arrays(s)
+    proxies = [
+        build_proxy(x.curvature, x.conic, dict(x.aspheric), x.semi_diameter) if x.is_aspheric else None
+        for x in s
+    ]
+    pc = np.array([0.0 if q is None else q.curvature for q in proxies])
+    plo = np.array([0.0 if q is None else q.lo for q in proxies])
+    phi = np.array([0.0 if q is None else q.hi for q in proxies])
+    arr = lambda v: jnp.asarray(np.asarray(v, np.float64), dtype)  # noqa: E731
+    return LensSystem(
+        curvature=arr([x.curvature for x in s]),
+        conic=arr([x.conic for x in s]),
+        even=arr(even),
+        odd=arr(odd),
+        thickness=arr([x.thickness for x in s]),
+        semi_diameter=arr([x.semi_diameter for x in s]),
+        nd=arr([x.nd for x in s]),
+        vd=arr([math.inf if x.vd is None else x.vd for x in s]),
+        object_index=arr(p.object_index),
+        proxy_curvature=arr(pc),
+        proxy_lo=arr(plo),
+        proxy_hi=arr(phi),
+        aspheric=jnp.asarray([x.is_aspheric for x in s]),
+        stop=p.stop_index,
+        name=p.name,
+        labels=tuple(x.label or str(i + 1) for i, x in enumerate(s)),
+    )

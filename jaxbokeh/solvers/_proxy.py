@@ -1,0 +1,77 @@
+"""Proxy surfaces that bracket an asphere (Joo et al. 2016, Sec. 3), built offline in float64.
+
+A proxy is a sphere of curvature c_p (c_p = 0: a plane) shifted along the axis. With the
+residual d(r) = z_asphere(r) - z_sphere(r) over the clear aperture, the front proxy is the
+sphere shifted by min d and the back proxy by max d (widened by a small margin), so that
+every point of the asphere inside the aperture lies between them. A ray's hits on the two
+proxies (closed form) then bracket its hit on the asphere: f = z - sag(r) is <= 0 on the
+front proxy and >= 0 on the back one. c_p is chosen to minimise the bracket width
+max d - min d; the plane slab (c_p = 0) is one of the candidates.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from jaxbokeh.surfaces._numpy_sag import sag_parts_numpy
+
+__all__ = ["Proxy", "build_proxy"]
+
+_RIM_EXTENSION = 1.02  # bound slightly beyond the clear aperture so rim rays stay bracketed
+_SAMPLES = 4097
+
+
+@dataclasses.dataclass(frozen=True)
+class Proxy:
+    """Front/back proxy spheres: curvature (1/mm) and axial shifts lo <= 0 <= hi (mm)."""
+
+    curvature: float
+    lo: float
+    hi: float
+
+    @property
+    def width(self) -> float:
+        return self.hi - self.lo
+
+
+def _radius_bound(c: float, k: float, sd: float) -> float:
+    r = sd * _RIM_EXTENSION
+    if (1 + k) * c * c > 0:
+        r = min(r, 0.999999 / (abs(c) * np.sqrt(1 + k)))
+    return max(r, sd)
+
+
+def _residual(c, k, coeffs, cp, r):
+    return sag_parts_numpy(c, k, coeffs, r) - sag_parts_numpy(cp, 0.0, {}, r)
+
+
+def build_proxy(c: float, k: float, coeffs: dict[int, float], semi_diameter: float) -> Proxy:
+    """Tightest shifted-sphere (or plane) pair enclosing the surface over r <= ~semi_diameter."""
+    rb = _radius_bound(c, k, semi_diameter)
+    r = np.linspace(0.0, rb, _SAMPLES)
+    cmax = 0.999 / rb
+
+    def width(cp):
+        d = _residual(c, k, coeffs, cp, r)
+        return d.max() - d.min()
+
+    grid = np.concatenate([np.linspace(-cmax, cmax, 401), [0.0, np.clip(c, -cmax, cmax)]])
+    widths = np.array([width(cp) for cp in grid])
+    best = grid[int(np.argmin(widths))]
+    lo_c, hi_c = max(-cmax, best - 2 * cmax / 400), min(cmax, best + 2 * cmax / 400)
+    g = (np.sqrt(5) - 1) / 2
+    for _ in range(60):  # golden-section refinement around the best grid point
+        x1, x2 = hi_c - g * (hi_c - lo_c), lo_c + g * (hi_c - lo_c)
+        if width(x1) < width(x2):
+            hi_c = x2
+        else:
+            lo_c = x1
+    cp = 0.5 * (lo_c + hi_c)
+    if width(0.0) <= width(cp):
+        cp = 0.0
+    d = _residual(c, k, coeffs, cp, r)
+    lo, hi = float(d.min()), float(d.max())
+    margin = 0.01 * (hi - lo) + 1e-5  # grid sampling, float32 evaluation noise, small edits
+    return Proxy(float(cp), lo - margin, hi + margin)

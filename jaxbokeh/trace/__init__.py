@@ -1,0 +1,9 @@
+"""Rays, intersection, refraction and the sequential trace with per-ray status."""
+
+from jaxbokeh.trace import _status as status
+from jaxbokeh.trace._intersect import asphere_hit, quadric_hit
+from jaxbokeh.trace._rays import Rays, TraceResult
+from jaxbokeh.trace._sources import collimated_grid
+from jaxbokeh.trace._trace import DEFAULT_SOLVER, trace
+
+__all__ = ["DEFAULT_SOLVER", "Rays", "TraceResult", "asphere_hit", "collimated_grid", "quadric_hit", "status", "trace"]

@@ -1,0 +1,55 @@
+"""Rays as arrays with a leading ray axis, and the results of a trace."""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax.numpy as jnp
+from jaxtyping import Array, Float, Int
+
+from jaxbokeh.lens._system import D_LINE_NM
+
+__all__ = ["Rays", "TraceResult"]
+
+
+class Rays(eqx.Module):
+    """Rays: origins (mm), directions (need not be unit length), wavelengths (nm)."""
+
+    origins: Float[Array, "rays 3"]
+    directions: Float[Array, "rays 3"]
+    wavelength: Float[Array, " rays"]
+
+    def __init__(self, origins, directions, wavelength=D_LINE_NM, dtype=None):
+        o = jnp.asarray(origins, dtype)
+        dtype = o.dtype if dtype is None else dtype
+        if o.ndim != 2 or o.shape[-1] != 3:
+            raise ValueError(f"origins must have shape (N, 3), got {o.shape}")
+        d = jnp.asarray(directions, dtype)
+        if d.shape != o.shape:
+            raise ValueError(f"directions must have shape {o.shape}, got {d.shape}")
+        self.origins = o
+        self.directions = d
+        self.wavelength = jnp.broadcast_to(jnp.asarray(wavelength, dtype), o.shape[:1])
+
+    @property
+    def count(self) -> int:
+        return self.origins.shape[0]
+
+
+class TraceResult(eqx.Module):
+    """Rays at the image plane (global frame), with a status per ray (`jaxbokeh.status`).
+
+    A ray that failed keeps the position and direction it had when it failed, `surface`
+    holds the index of the surface where it failed (-1 for rays that arrived), and `path`
+    (when requested) holds the hit points on every surface, shape (surfaces, rays, 3).
+    """
+
+    positions: Float[Array, "rays 3"]
+    directions: Float[Array, "rays 3"]
+    status: Int[Array, " rays"]
+    surface: Int[Array, " rays"]
+    optical_path: Float[Array, " rays"]
+    path: Float[Array, "surfaces rays 3"] | None = None
+
+    @property
+    def valid(self):
+        return self.status == 0

@@ -1,0 +1,151 @@
+"""Sequential ray tracing through a `LensSystem` with `lax.scan` over stacked surfaces.
+
+Per surface: move the ray into the surface's local frame (subtract the previous
+thickness), intersect (closed form for plane/sphere/conic; proxy bracket + fixed-iteration
+solver + one implicit Newton step for aspheres, chosen per surface with `lax.cond`),
+vignette by the semi-diameter, refract by the vector form of Snell's law
+
+    d' = mu d + (sign(cos_i) sqrt(1 - mu^2 (1 - cos_i^2)) - mu cos_i) n,  mu = n1 / n2,
+
+and record a status. Failed rays are frozen where they failed and never produce NaN or
+inf, in values or gradients. Keeping coordinates local keeps z small, which is what makes
+float32 hits accurate to ~1e-7 mm relative to the sag.
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+
+from jaxbokeh.lens._system import LensSystem, cauchy_index
+from jaxbokeh.solvers._false_position import AbstractBracketSolver, FalsePosition
+from jaxbokeh.trace import _status as st
+from jaxbokeh.trace._intersect import asphere_hit, conic_normal_slope, quadric_hit
+from jaxbokeh.trace._rays import Rays, TraceResult
+
+__all__ = ["trace", "DEFAULT_SOLVER"]
+
+DEFAULT_SOLVER = FalsePosition(iterations=3)
+
+
+def _refract(d, nrm, mu):
+    dx, dy, dz = d
+    nx, ny, nz = nrm
+    cos_i = dx * nx + dy * ny + dz * nz
+    k = 1 - mu * mu * (1 - cos_i * cos_i)
+    tir = k < 0
+    root = jnp.sqrt(jnp.where(tir, 1, k))
+    a = jnp.sign(cos_i) * root - mu * cos_i
+    return (mu * dx + a * nx, mu * dy + a * ny, mu * dz + a * nz), tir
+
+
+def _hit(o, d, surf, solver, tol):
+    c, k, even, odd, pc, plo, phi, asph = surf
+
+    def closed_form(_):
+        t, found = quadric_hit(o, d, c, k)
+        _, g = conic_normal_slope(o, d, t, c, k)
+        return t, g, jnp.where(found, st.OK, st.MISSED)
+
+    def iterative(_):
+        t0, found = quadric_hit(o, d, c, k)  # base conic: catches rays that miss outright
+        t, g, code = asphere_hit(o, d, (c, k, even, odd, pc, plo, phi), solver, tol)
+        return t, g, jnp.where(found | (code == st.OK), code, st.MISSED)
+
+    return jax.lax.cond(asph, iterative, closed_form, None)
+
+
+def _step(solver, tol, record, carry, surf):
+    x, y, z, dx, dy, dz, n1, opl, status, where_failed, index = carry
+    c, k, even, odd, pc, plo, phi, asph, sd, t_prev, nd, vd, vertex = surf
+    z = z - t_prev
+    o, d = (x, y, z), (dx, dy, dz)
+    t, g, code = _hit(o, d, (c, k, even, odd, pc, plo, phi, asph), solver, tol)
+    hx, hy, hz = x + t * dx, y + t * dy, z + t * dz
+    r2 = hx * hx + hy * hy
+    outside = r2 > sd * sd  # outside the clear aperture wins over a hit behind the ray
+    code = jnp.where(((code == st.OK) | (code == st.NOT_BRACKETED)) & outside, st.VIGNETTED, code)
+    code = jnp.where((code == st.OK) & (t < -1e-6), st.MISSED, code)
+    inv = 1 / jnp.sqrt(1 + g * g * r2)
+    nrm = (-g * hx * inv, -g * hy * inv, inv)
+    n2 = cauchy_index(nd, vd, carry[-1][1])
+    dnew, tir = _refract(d, nrm, n1 / n2)
+    code = jnp.where((code == st.OK) & tir, st.TIR, code)
+    alive = (status == st.OK) & (code == st.OK)
+    keep = lambda new, old: jnp.where(alive, new, old)  # noqa: E731
+    out = (
+        keep(hx, x), keep(hy, y), keep(hz, z),
+        keep(dnew[0], dx), keep(dnew[1], dy), keep(dnew[2], dz),
+        keep(n2, n1), keep(opl + n1 * t, opl),
+        jnp.where((status == st.OK) & (code != st.OK), code, status),
+        jnp.where((status == st.OK) & (code != st.OK), index[0], where_failed),
+        (index[0] + 1, index[1]),
+    )
+    rec = jnp.stack([out[0], out[1], out[2] + vertex], -1) if record else None
+    return out, rec
+
+
+def _normalized(v):
+    n = jnp.sqrt(jnp.sum(v * v, axis=-1))
+    ok = n > 0
+    return v / jnp.where(ok, n, 1)[:, None], ok
+
+
+@eqx.filter_jit
+def trace(
+    lens: LensSystem,
+    rays: Rays,
+    solver: AbstractBracketSolver = DEFAULT_SOLVER,
+    *,
+    record_path: bool = False,
+    tolerance: float | None = None,
+) -> TraceResult:
+    """Trace rays from object space through every surface to the image plane.
+
+    Args:
+        lens: the lens (cast to the rays' dtype).
+        rays: origins in mm in the lens frame (z = 0 at the first vertex, before it), any
+            non-zero directions, wavelengths in nm.
+        solver: fixed-iteration bracketing solver for aspheric surfaces.
+        record_path: also return the hit point on every surface.
+        tolerance: largest final Newton step (mm) of a converged aspheric hit; default
+            1e-4 mm in float32 and 1e-9 mm in float64.
+
+    Returns:
+        `TraceResult` at the image plane, global frame, with a per-ray status.
+    """
+    dtype = rays.origins.dtype
+    lens = lens.astype(dtype)
+    if tolerance is None:
+        tolerance = 1e-9 if dtype == jnp.float64 else 1e-4
+    d, nonzero = _normalized(rays.directions)
+    nrays = rays.count
+    status = jnp.where(nonzero, st.OK, st.MISSED).astype(jnp.int32)
+    lam = rays.wavelength
+    n0 = jnp.broadcast_to(lens.object_index, (nrays,))
+    carry = (
+        rays.origins[:, 0], rays.origins[:, 1], rays.origins[:, 2],
+        d[:, 0], d[:, 1], d[:, 2], n0, jnp.zeros((nrays,), dtype),
+        status, jnp.full((nrays,), -1, jnp.int32), (jnp.int32(0), lam),
+    )
+    t_prev = jnp.concatenate([jnp.zeros((1,), dtype), lens.thickness[:-1]])
+    xs = (
+        lens.curvature, lens.conic, lens.even, lens.odd, lens.proxy_curvature, lens.proxy_lo,
+        lens.proxy_hi, lens.aspheric, lens.semi_diameter, t_prev, lens.nd, lens.vd, lens.vertices,
+    )
+    step = lambda cr, s: _step(solver, tolerance, record_path, cr, s)  # noqa: E731
+    carry, path = jax.lax.scan(step, carry, xs)
+    x, y, z, dx, dy, dz, n1, opl, status, where_failed, _ = carry
+    # to the image plane (flat, unvignetted)
+    z = z - lens.thickness[-1]
+    ok = dz > 0
+    t = jnp.where(ok, -z / jnp.where(ok, dz, 1), 0)
+    alive = (status == st.OK) & ok
+    status = jnp.where((status == st.OK) & ~ok, st.MISSED, status)
+    where_failed = jnp.where((where_failed < 0) & ~alive & (status != st.OK), lens.num_surfaces, where_failed)
+    x, y, z = (jnp.where(alive, x + t * dx, x), jnp.where(alive, y + t * dy, y), jnp.where(alive, 0 * z, z))
+    opl = jnp.where(alive, opl + n1 * t, opl)
+    positions = jnp.stack([x, y, z + lens.image_z], -1)
+    directions = jnp.stack([dx, dy, dz], -1)
+    return TraceResult(positions, directions, status, where_failed, opl, path)
