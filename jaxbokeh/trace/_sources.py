@@ -21,21 +21,18 @@ def collimated_grid(
     (at its paraxial axial position), so the stop, not the grid, sets the beam. Rays start
     on a plane 1 mm in front of the first surface (or of the pupil, if it lies further out).
     """
-    dtype = lens.dtype if dtype is None else dtype
-    lens64 = lens.astype(jnp.float64) if dtype == jnp.float64 else lens
-    px = paraxial(lens64, wavelength_nm)
+    lens = lens.astype(lens.dtype if dtype is None else dtype)
+    dtype = lens.dtype
+    px = paraxial(lens, wavelength_nm)
     half = 0.5 * fill * px.epd
-    u = jnp.linspace(-1.0, 1.0, n, dtype=dtype) * half.astype(dtype)
+    u = jnp.linspace(-1.0, 1.0, n, dtype=dtype) * half
     gx, gy = jnp.meshgrid(u, u, indexing="xy")
     th = jnp.deg2rad(jnp.asarray(field_deg, dtype))
     d = jnp.stack([jnp.zeros_like(th), jnp.sin(th), jnp.cos(th)])
-    # points of the pupil plane, then back along the ray to the start plane
-    z_ep = px.entrance_pupil_z.astype(dtype)
-
-    r = jnp.linspace(0, 1, 65) * lens.semi_diameter[0]
+    r = jnp.linspace(0, 1, 65, dtype=dtype) * lens.semi_diameter[0]
     front = sag(r * r, lens.curvature[0], lens.conic[0], lens.even[0], lens.odd[0])
-    z0 = (jnp.minimum(z_ep, jnp.min(front).astype(dtype)) - 1).astype(dtype)
-    back = (z0 - z_ep) / d[2]
+    z_ep = px.entrance_pupil_z
+    z0 = jnp.minimum(z_ep, jnp.min(front)) - 1
+    back = (z0 - z_ep) / d[2]  # from the pupil plane back along the ray to the start plane
     origins = jnp.stack([gx.ravel(), gy.ravel() + back * d[1], jnp.full(n * n, z0, dtype)], -1)
-
     return Rays(origins, jnp.broadcast_to(d, (n * n, 3)), wavelength_nm, dtype=dtype)

@@ -1,0 +1,27 @@
+"""Test configuration: float64 enabled with strict dtype promotion (numbers are checked in
+x64; float32 tests ask for float32 explicitly), and a derandomized hypothesis profile."""
+
+import os
+import pathlib
+
+import jax
+import pytest
+from hypothesis import HealthCheck, settings
+
+jax.config.update("jax_enable_x64", True)
+jax.config.update("jax_numpy_dtype_promotion", "strict")
+
+settings.register_profile(
+    "ci", derandomize=True, max_examples=60, deadline=None,
+    suppress_health_check=[HealthCheck.too_slow],
+)
+settings.register_profile("dev", max_examples=200, deadline=None)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+LENS_DIR = ROOT / "configs" / "lenses"
+
+
+@pytest.fixture(scope="session")
+def lens_dir():
+    return LENS_DIR
