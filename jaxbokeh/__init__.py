@@ -4,6 +4,7 @@ Units: millimetres, nanometres for wavelengths; z = 0 at the first lens vertex, 
 the image; radii signed as in patents (+: centre of curvature on the image side).
 """
 
+from jaxbokeh._parallel import use_cpu_cores
 from jaxbokeh.io import (
     Prescription,
     PrescriptionError,
@@ -30,5 +31,5 @@ __all__ = [
     "Bisection", "FalsePosition", "LensSystem", "ParaxialData", "Prescription",
     "PrescriptionError", "Rays", "RaysFileError", "SurfaceSpec", "TraceResult",
     "collimated_grid", "focus_at_infinity", "lens_from_prescription", "load_lens", "load_prescription",
-    "load_rays", "paraxial", "status", "trace",
+    "load_rays", "paraxial", "status", "trace", "use_cpu_cores",
 ]

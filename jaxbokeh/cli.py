@@ -13,10 +13,17 @@ import pathlib
 import sys
 import time
 
-DEFAULT_LENS = pathlib.Path(__file__).resolve().parent.parent / "configs" / "lenses" / "us8427765_ex1_compact_f2.1.yaml"
+DEFAULT_LENS = (
+    pathlib.Path(__file__).resolve().parent.parent
+    / "configs" / "lenses" / "us8427765_ex1_compact_f2.1.yaml"
+)
 
 
 def _lens_summary(path: str, x64: bool, wavelength_nm: float) -> dict:
+    import jax
+
+    if x64:
+        jax.config.update("jax_enable_x64", True)
     import jax.numpy as jnp
     import numpy as np
 
@@ -54,8 +61,14 @@ def _cmd_info(args) -> int:
         print(json.dumps(s, indent=2, default=str))
         return 0
     print(f"{s['name']}  ({s['file']})")
-    print(f"  surfaces {s['surfaces']}, stop at {s['stop_surface']}, aspheric {s['aspheric_surfaces']}")
-    print(f"  at {s['wavelength_nm']} nm:  EFL {s['efl']:.4f} mm   BFL {s['bfl']:.4f} mm   F/{s['fno']:.3f}")
+    print(
+        f"  surfaces {s['surfaces']}, stop at {s['stop_surface']}, "
+        f"aspheric {s['aspheric_surfaces']}"
+    )
+    print(
+        f"  at {s['wavelength_nm']} nm:  EFL {s['efl']:.4f} mm   BFL {s['bfl']:.4f} mm   "
+        f"F/{s['fno']:.3f}"
+    )
     print(f"  entrance pupil: diameter {s['epd']:.4f} mm at z = {s['entrance_pupil_z']:.4f} mm")
     print(f"  total track {s['total_track']:.4f} mm, image distance {s['image_distance']:.4f} mm")
     for i, w in s["proxy_bracket_width_mm"].items():
@@ -66,6 +79,17 @@ def _cmd_info(args) -> int:
 
 
 def _cmd_trace(args) -> int:
+    if (args.rays is None) == (args.grid is None):
+        print("jaxbokeh trace: give exactly one of --rays FILE or --grid N", file=sys.stderr)
+        return 2
+    if args.grid is not None and args.grid < 1:
+        print(f"jaxbokeh trace: --grid must be >= 1, got {args.grid}", file=sys.stderr)
+        return 2
+    out = pathlib.Path(args.out)
+    if out.suffix.lower() != ".npz":
+        # np.savez would silently append '.npz' to any other name
+        print(f"jaxbokeh trace: --out must name a .npz file, got {args.out!r}", file=sys.stderr)
+        return 2
     import jax
 
     if args.x64:
@@ -82,9 +106,6 @@ def _cmd_trace(args) -> int:
     lens = load_lens(args.lens, dtype)
     if args.focus:
         lens = focus_at_infinity(lens, args.wavelength_nm)
-    if (args.rays is None) == (args.grid is None):
-        print("jaxbokeh trace: give exactly one of --rays FILE or --grid N", file=sys.stderr)
-        return 2
     if args.rays is not None:
         o, d = load_rays(args.rays)
         rays = Rays(o, d, args.wavelength_nm, dtype=dtype)
@@ -95,18 +116,21 @@ def _cmd_trace(args) -> int:
     res = trace(lens, rays, solver)
     res.positions.block_until_ready()
     elapsed = time.perf_counter() - t0
-    out = pathlib.Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    np.savez(
-        out,
-        positions=np.asarray(res.positions),
-        directions=np.asarray(res.directions),
-        status=np.asarray(res.status),
-        surface=np.asarray(res.surface),
-        optical_path=np.asarray(res.optical_path),
-        origins=np.asarray(rays.origins),
-        input_directions=np.asarray(rays.directions),
-    )
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        np.savez(
+            out,
+            positions=np.asarray(res.positions),
+            directions=np.asarray(res.directions),
+            status=np.asarray(res.status),
+            surface=np.asarray(res.surface),
+            optical_path=np.asarray(res.optical_path),
+            origins=np.asarray(rays.origins),
+            input_directions=np.asarray(rays.directions),
+        )
+    except OSError as e:
+        print(f"jaxbokeh: error: cannot write {out}: {e.strerror or e}", file=sys.stderr)
+        return 1
     counts = np.bincount(np.asarray(res.status), minlength=len(status.NAMES))
     summary = ", ".join(f"{status.NAMES[i]} {int(c)}" for i, c in enumerate(counts) if c)
     print(f"traced {rays.count} rays through {lens.num_surfaces} surfaces in {elapsed:.3f} s "
@@ -119,21 +143,31 @@ def _parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
     info = sub.add_parser("info", help="lens summary and paraxial first-order data")
     info.add_argument("lens", nargs="?", default=str(DEFAULT_LENS), help="YAML lens file")
-    info.add_argument("--json", action="store_true", help="print JSON (keys efl, bfl, fno, ... in mm)")
+    info.add_argument(
+        "--json", action="store_true", help="print JSON (keys efl, bfl, fno, ... in mm)"
+    )
     info.add_argument("--x64", action="store_true", help="compute in float64")
     info.add_argument("--wavelength-nm", type=float, default=587.5618)
     info.set_defaults(func=_cmd_info)
     tr = sub.add_parser("trace", help="trace rays to the image plane and save them (.npz)")
     tr.add_argument("lens", help="YAML lens file")
     tr.add_argument("--rays", help=".npz (origins, directions) or .csv (x,y,z,dx,dy,dz) in mm")
-    tr.add_argument("--grid", type=int, help="N: an N x N collimated beam filling the entrance pupil")
+    tr.add_argument(
+        "--grid", type=int, help="N: an N x N collimated beam filling the entrance pupil"
+    )
     tr.add_argument("--field-deg", type=float, default=0.0, help="field angle of --grid (degrees)")
     tr.add_argument("--out", required=True, help="output .npz: positions, directions, status, ...")
     tr.add_argument("--x64", action="store_true", help="trace in float64 (default float32)")
     tr.add_argument("--wavelength-nm", type=float, default=587.5618)
-    tr.add_argument("--focus", action="store_true", help="move the image plane to the paraxial focus")
-    tr.add_argument("--iterations", type=int, default=3, help="false-position iterations per asphere")
-    tr.add_argument("--illinois", action="store_true", help="use the Illinois false-position variant")
+    tr.add_argument(
+        "--focus", action="store_true", help="move the image plane to the paraxial focus"
+    )
+    tr.add_argument(
+        "--iterations", type=int, default=3, help="false-position iterations per asphere"
+    )
+    tr.add_argument(
+        "--illinois", action="store_true", help="use the Illinois false-position variant"
+    )
     tr.set_defaults(func=_cmd_trace)
     return p
 

@@ -12,13 +12,16 @@ from __future__ import annotations
 import dataclasses
 import math
 import pathlib
+import re
 from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 import yaml
 
-__all__ = ["Prescription", "PrescriptionError", "SurfaceSpec", "load_prescription", "parse_prescription"]
+__all__ = [
+    "Prescription", "PrescriptionError", "SurfaceSpec", "load_prescription", "parse_prescription",
+]
 
 _TOP_KEYS = {"name", "surfaces", "image_distance", "object_index"}
 _INFO_TOP_KEYS = {
@@ -83,17 +86,75 @@ class Prescription:
 
 
 def load_prescription(path: str | pathlib.Path) -> Prescription:
-    """Read and validate a YAML lens data sheet (safe loader)."""
+    """Read and validate a YAML lens data sheet (safe loader; duplicate keys are errors)."""
     path = pathlib.Path(path)
+    source = str(path)
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as e:
-        raise PrescriptionError(str(path), [f"cannot read file: {e.strerror}"]) from None
+        raise PrescriptionError(source, [f"cannot read file: {e.strerror}"]) from None
+    except UnicodeDecodeError as e:
+        raise PrescriptionError(source, [f"not UTF-8 text (byte {e.start}): {e.reason}"]) from None
+    loader = yaml.SafeLoader(text)
     try:
-        data = yaml.safe_load(text)
+        node = loader.get_single_node()
+        duplicates: list[str] = []
+        _find_duplicate_keys(loader, node, "", duplicates, set())
+        data = None if node is None else loader.construct_document(node)
     except yaml.YAMLError as e:
-        raise PrescriptionError(str(path), [f"not valid YAML: {e}"]) from None
-    return parse_prescription(data, source=str(path))
+        raise PrescriptionError(source, [_yaml_problem(e)]) from None
+    finally:
+        loader.dispose()
+    try:
+        pres = parse_prescription(data, source=source)
+    except PrescriptionError as e:
+        if duplicates:
+            raise PrescriptionError(source, duplicates + e.problems) from None
+        raise
+    if duplicates:
+        raise PrescriptionError(source, duplicates)
+    return pres
+
+
+def _yaml_problem(e: yaml.YAMLError) -> str:
+    """One line: where the YAML reader stopped and why (its own text spans several lines)."""
+    if not isinstance(e, yaml.MarkedYAMLError) or e.problem_mark is None:
+        return f"not valid YAML: {' '.join(str(e).split())}"
+    m = e.problem_mark
+    text = f"not valid YAML at line {m.line + 1}, column {m.column + 1}: {e.problem}"
+    if e.context:
+        c = e.context_mark
+        where = f" started at line {c.line + 1}, column {c.column + 1}" if c is not None else ""
+        text += f" ({e.context}{where})"
+    return text
+
+
+def _find_duplicate_keys(loader, node, path: str, out: list[str], seen: set[int]) -> None:
+    """Report keys given twice in one mapping (YAML itself silently keeps the last one)."""
+    if node is None or id(node) in seen:
+        return
+    seen.add(id(node))
+    if isinstance(node, yaml.SequenceNode):
+        for i, item in enumerate(node.value):
+            _find_duplicate_keys(loader, item, f"{path}[{i}]", out, seen)
+    elif isinstance(node, yaml.MappingNode):
+        first: dict[Any, yaml.Node] = {}
+        for key_node, value_node in node.value:
+            if not isinstance(key_node, yaml.ScalarNode) or key_node.tag.endswith(":merge"):
+                continue
+            key = loader.construct_object(key_node)
+            where = f"{path}.{key}" if path else str(key)
+            try:
+                prev = first.setdefault(key, value_node)
+            except TypeError:  # unhashable keys are reported by the constructor
+                continue
+            if prev is not value_node:
+                show = lambda n: repr(n.value) if isinstance(n, yaml.ScalarNode) else "a collection"  # noqa: E731
+                out.append(
+                    f"{where}: duplicate key: {show(prev)} (line {prev.start_mark.line + 1}) and "
+                    f"{show(value_node)} (line {value_node.start_mark.line + 1}); give it once"
+                )
+            _find_duplicate_keys(loader, value_node, where, out, seen)
 
 
 def parse_prescription(data: Any, source: str = "<mapping>") -> Prescription:
@@ -103,7 +164,8 @@ def parse_prescription(data: Any, source: str = "<mapping>") -> Prescription:
         raise PrescriptionError(source, [f"expected a mapping at the top level, got {_show(data)}"])
     for key in data:
         if key not in _TOP_KEYS | _INFO_TOP_KEYS:
-            problems.append(f"{key}: unknown top-level key (allowed: {', '.join(sorted(_TOP_KEYS))})")
+            allowed = ", ".join(sorted(_TOP_KEYS))
+            problems.append(f"{key}: unknown top-level key (allowed: {allowed})")
     object_index = _number(data, "object_index", "object_index", problems, default=1.0)
     if object_index is not None and object_index < 1.0:
         problems.append(f"object_index: refractive index must be >= 1, got {object_index!r}")
@@ -120,10 +182,21 @@ def parse_prescription(data: Any, source: str = "<mapping>") -> Prescription:
         stops = [i for i, s in enumerate(surfaces) if s.stop]
         if len(surfaces) == len(raw):
             if not stops:
-                problems.append("surfaces: no surface has 'stop: true' (the aperture stop is required)")
+                problems.append(
+                    "surfaces: no surface has 'stop: true' (the aperture stop is required)"
+                )
             elif len(stops) > 1:
                 problems.append(f"surfaces: more than one stop, at indices {stops}")
             _check_crossings(surfaces, object_index or 1.0, problems, notes)
+    image_distance = _number(data, "image_distance", "image_distance", problems, default=None)
+    if image_distance is not None and surfaces and not problems:
+        last = surfaces[-1]
+        if image_distance != last.thickness:
+            notes.append(
+                f"image_distance {image_distance!r} replaces the last surface's thickness "
+                f"{last.thickness!r} (from surfaces[{len(surfaces) - 1}] to the image plane)"
+            )
+            surfaces[-1] = dataclasses.replace(last, thickness=image_distance)
     name = data.get("name", pathlib.Path(source).stem)
     if problems:
         raise PrescriptionError(source, problems)
@@ -135,7 +208,9 @@ def _show(value: Any) -> str:
     return f"{type(value).__name__} {value!r}" if value is not None else "nothing (null/missing)"
 
 
-def _number(m: Mapping, key: str, path: str, problems: list[str], default: Any = ..., allow_none=False):
+def _number(
+    m: Mapping, key: str, path: str, problems: list[str], default: Any = ..., allow_none=False
+):
     if key not in m:
         if default is ...:
             problems.append(f"{path}: missing required key")
@@ -160,7 +235,8 @@ def _parse_surface(item: Any, path: str, problems: list[str]) -> SurfaceSpec | N
     n0 = len(problems)
     for key in item:
         if key not in _SURFACE_KEYS | _INFO_SURFACE_KEYS:
-            problems.append(f"{path}.{key}: unknown surface key (allowed: {', '.join(sorted(_SURFACE_KEYS))})")
+            allowed = ", ".join(sorted(_SURFACE_KEYS))
+            problems.append(f"{path}.{key}: unknown surface key (allowed: {allowed})")
     radius = _number(item, "radius", f"{path}.radius", problems, allow_none=True)
     if radius == 0.0:
         problems.append(f"{path}.radius: radius 0 is not a surface (use null for flat), got 0")
@@ -176,9 +252,9 @@ def _parse_surface(item: Any, path: str, problems: list[str]) -> SurfaceSpec | N
         problems.append(f"{path}.stop: expected true or false, got {_show(stop)}")
     if len(problems) > n0:
         return None
-    c = 0.0 if radius is None else 1.0 / radius
-    if (1.0 + conic) * c * c * sd * sd > 1.0:
-        rmax = 1.0 / (abs(c) * math.sqrt(1.0 + conic))
+    # 1 - (1+k) c^2 r^2 < 0, written with R = 1/c so that the exact rim (a hemisphere) passes
+    if radius is not None and (1.0 + conic) * sd * sd > radius * radius:
+        rmax = abs(radius) / math.sqrt(1.0 + conic)
         problems.append(
             f"{path}.semi_diameter: {sd!r} lies beyond the conic's domain "
             f"(1 - (1+k) c^2 r^2 < 0 for r > {rmax:.6g} mm with radius {radius!r}, conic {conic!r})"
@@ -218,13 +294,13 @@ def _parse_aspheric(a: Any, path: str, problems: list[str]) -> dict[int, float]:
         problems.append(f"{path}: expected a mapping {{power: coefficient}}, got {_show(a)}")
         return {}
     out: dict[int, float] = {}
-    for key, value in a.items():
-        try:
-            power = int(str(key).upper().lstrip("A"))
-        except ValueError:
-            power = -1
+    for key in a:
+        m = None if isinstance(key, bool) else re.fullmatch(r"[Aa]?(\d+)", str(key).strip())
+        power = int(m.group(1)) if m else -1
         if power < 1 or power > _MAX_POWER:
-            problems.append(f"{path}.{key}: power must be an integer in 1..{_MAX_POWER}, got {key!r}")
+            problems.append(
+                f"{path}.{key}: power must be an integer in 1..{_MAX_POWER}, got {key!r}"
+            )
             continue
         v = _number(a, key, f"{path}.{key}", problems)
         if v is not None:
@@ -274,12 +350,14 @@ def _check_crossings(surfaces: list[SurfaceSpec], object_index: float, problems,
         if bad[0] == 0 or rx <= max(beam[i], beam[i + 1]):
             problems.append(
                 f"surfaces[{i}].thickness: surfaces {i} and {i + 1} cross inside their apertures "
-                f"(axial gap {gap[worst]:.6g} mm at r = {r[worst]:.6g} mm with thickness {a.thickness!r})"
+                f"(axial gap {gap[worst]:.6g} mm at r = {r[worst]:.6g} mm "
+                f"with thickness {a.thickness!r})"
             )
             continue
         notes.append(
             f"surfaces[{i}] and surfaces[{i + 1}] meet at r = {rx:.4g} mm, inside the stated "
-            f"semi-diameters ({a.semi_diameter:g}, {b.semi_diameter:g}) but outside the axial beam: "
+            f"semi-diameters ({a.semi_diameter:g}, {b.semi_diameter:g}) "
+            f"but outside the axial beam: "
             f"both clipped to {rx:.4g} mm"
         )
         surfaces[i] = dataclasses.replace(a, semi_diameter=min(a.semi_diameter, rx))

@@ -12,11 +12,20 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Bool, Float
 
-__all__ = ["LensSystem", "D_LINE_NM", "F_LINE_NM", "C_LINE_NM", "cauchy_index"]
+__all__ = ["LensSystem", "D_LINE_NM", "F_LINE_NM", "C_LINE_NM", "cauchy_b", "cauchy_index"]
 
 D_LINE_NM = 587.5618
 F_LINE_NM = 486.1327
 C_LINE_NM = 656.2725
+
+
+def _inv2(lam_nm):
+    return (1e3 / lam_nm) ** 2  # 1/um^2
+
+
+def cauchy_b(nd, vd):
+    """B (um^2) of the Cauchy model n = n_d + B (1/lambda^2 - 1/lambda_d^2)."""
+    return (nd - 1) / (vd * (_inv2(F_LINE_NM) - _inv2(C_LINE_NM)))
 
 
 def cauchy_index(nd, vd, wavelength_nm):
@@ -25,9 +34,7 @@ def cauchy_index(nd, vd, wavelength_nm):
     Exact at the d-line and with n_F - n_C = (n_d - 1) / V_d; vd = inf is non-dispersive.
     (A stand-in until catalog glasses arrive; its error against catalogs is not yet measured.)
     """
-    inv2 = lambda lam: (1e3 / lam) ** 2  # noqa: E731  (1/um^2)
-    b = (nd - 1) / (vd * (inv2(F_LINE_NM) - inv2(C_LINE_NM)))
-    return nd + b * (inv2(wavelength_nm) - inv2(D_LINE_NM))
+    return nd + cauchy_b(nd, vd) * (_inv2(wavelength_nm) - _inv2(D_LINE_NM))
 
 
 class LensSystem(eqx.Module):
@@ -70,6 +77,11 @@ class LensSystem(eqx.Module):
     def vertices(self) -> Float[Array, " s"]:
         """Axial position of each surface vertex (mm), first vertex at z = 0."""
         return jnp.concatenate([jnp.zeros((1,), self.thickness.dtype), jnp.cumsum(self.thickness[:-1])])
+
+    @property
+    def dispersion(self) -> Float[Array, " s"]:
+        """Cauchy B coefficient (um^2) of the medium after each surface (0: non-dispersive)."""
+        return cauchy_b(self.nd, self.vd)
 
     @property
     def image_z(self) -> Float[Array, ""]:

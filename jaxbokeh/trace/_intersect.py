@@ -41,11 +41,14 @@ def quadric_hit(o, d, c, k):
     disc = b * b - a * cc
     found = disc >= 0
     sq = jnp.sqrt(jnp.where(found, disc, 0))
-    q = -b + sq
-    t_near = _safe_div(cc, q)
-    t_far = jnp.where(a != 0, _safe_div(-b - sq, a), _safe_div(-cc, 2 * b))
-    t = jnp.where(b <= 0, t_near, t_far)
-    found = found & jnp.where(b <= 0, q > 0, True)
+    near = b <= 0  # then -b + sq has no cancellation; otherwise (-b - sq) / a has none
+    num = jnp.where(near, cc, -b - sq)
+    den = jnp.where(near, -b + sq, a)
+    linear = ~near & (a == 0)  # b > 0 on a degenerate quadric: the single root -C / 2B
+    num = jnp.where(linear, -cc, num)
+    den = jnp.where(linear, 2 * b, den)
+    found = found & (den != 0)
+    t = num / jnp.where(found, den, 1)
     zh = oz + t * dz
     found = found & (e * c * zh <= 1)  # the vertex sheet of the conic
     return jnp.where(found, t, 0), found
@@ -57,7 +60,7 @@ def conic_normal_slope(o, d, t, c, k):
     r2 = p[0] * p[0] + p[1] * p[1]
     s = 1 - (1 + k) * c * c * r2
     ok = s > 0
-    g = jnp.where(ok, c / jnp.sqrt(jnp.where(ok, s, 1)), 0)
+    g = jnp.where(ok, c * jax.lax.rsqrt(jnp.where(ok, s, 1)), 0)
     return p, g
 
 

@@ -17,8 +17,10 @@ from __future__ import annotations
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import numpy as np
+from jax.sharding import Mesh, PartitionSpec as P
 
-from jaxbokeh.lens._system import LensSystem, cauchy_index
+from jaxbokeh.lens._system import D_LINE_NM, LensSystem
 from jaxbokeh.solvers._false_position import AbstractBracketSolver, FalsePosition
 from jaxbokeh.trace import _status as st
 from jaxbokeh.trace._intersect import asphere_hit, conic_normal_slope, quadric_hit
@@ -49,16 +51,14 @@ def _hit(o, d, surf, solver, tol):
         return t, g, jnp.where(found, st.OK, st.MISSED)
 
     def iterative(_):
-        t0, found = quadric_hit(o, d, c, k)  # base conic: catches rays that miss outright
-        t, g, code = asphere_hit(o, d, (c, k, even, odd, pc, plo, phi), solver, tol)
-        return t, g, jnp.where(found | (code == st.OK), code, st.MISSED)
+        return asphere_hit(o, d, (c, k, even, odd, pc, plo, phi), solver, tol)
 
     return jax.lax.cond(asph, iterative, closed_form, None)
 
 
 def _step(solver, tol, record, carry, surf):
     x, y, z, dx, dy, dz, n1, opl, status, where_failed, index = carry
-    c, k, even, odd, pc, plo, phi, asph, sd, t_prev, nd, vd, vertex = surf
+    c, k, even, odd, pc, plo, phi, asph, sd, t_prev, nd, disp, vertex = surf
     z = z - t_prev
     o, d = (x, y, z), (dx, dy, dz)
     t, g, code = _hit(o, d, (c, k, even, odd, pc, plo, phi, asph), solver, tol)
@@ -67,9 +67,9 @@ def _step(solver, tol, record, carry, surf):
     outside = r2 > sd * sd  # outside the clear aperture wins over a hit behind the ray
     code = jnp.where(((code == st.OK) | (code == st.NOT_BRACKETED)) & outside, st.VIGNETTED, code)
     code = jnp.where((code == st.OK) & (t < -1e-6), st.MISSED, code)
-    inv = 1 / jnp.sqrt(1 + g * g * r2)
+    inv = jax.lax.rsqrt(1 + g * g * r2)
     nrm = (-g * hx * inv, -g * hy * inv, inv)
-    n2 = cauchy_index(nd, vd, carry[-1][1])
+    n2 = nd + disp * index[1]  # Cauchy: n = n_d + B (1/lambda^2 - 1/lambda_d^2)
     dnew, tir = _refract(d, nrm, n1 / n2)
     code = jnp.where((code == st.OK) & tir, st.TIR, code)
     alive = (status == st.OK) & (code == st.OK)
@@ -87,9 +87,43 @@ def _step(solver, tol, record, carry, surf):
 
 
 def _normalized(v):
-    n = jnp.sqrt(jnp.sum(v * v, axis=-1))
-    ok = n > 0
-    return v / jnp.where(ok, n, 1)[:, None], ok
+    n2 = jnp.sum(v * v, axis=-1)
+    ok = n2 > 0
+    return v * jax.lax.rsqrt(jnp.where(ok, n2, 1))[:, None], ok
+
+
+def _trace_chunk(lens, origins, d, lam, status, solver, tolerance, record_path):
+    dtype = origins.dtype
+    w = (1e3 / lam) ** 2 - (1e3 / D_LINE_NM) ** 2  # 1/um^2 relative to the d-line
+    nrays = origins.shape[0]
+    n0 = jnp.broadcast_to(lens.object_index, (nrays,))
+    carry = (
+        origins[:, 0], origins[:, 1], origins[:, 2],
+        d[:, 0], d[:, 1], d[:, 2], n0, jnp.zeros((nrays,), dtype),
+        status, jnp.full((nrays,), -1, jnp.int32), (jnp.int32(0), w),
+    )
+    t_prev = jnp.concatenate([jnp.zeros((1,), dtype), lens.thickness[:-1]])
+    xs = (
+        lens.curvature, lens.conic, lens.even, lens.odd, lens.proxy_curvature, lens.proxy_lo,
+        lens.proxy_hi, lens.aspheric, lens.semi_diameter, t_prev, lens.nd, lens.dispersion, lens.vertices,
+    )
+    step = jax.checkpoint(lambda cr, s: _step(solver, tolerance, record_path, cr, s))
+    carry, path = jax.lax.scan(step, carry, xs)
+    x, y, z, dx, dy, dz, n1, opl, status, where_failed, _ = carry
+    # to the image plane (flat, unvignetted)
+    z = z - lens.thickness[-1]
+    ok = dz > 0
+    t = jnp.where(ok, -z / jnp.where(ok, dz, 1), 0)
+    alive = (status == st.OK) & ok
+    status = jnp.where((status == st.OK) & ~ok, st.MISSED, status)
+    failed_here = (where_failed < 0) & (status != st.OK)
+    where_failed = jnp.where(failed_here, lens.num_surfaces, where_failed)
+    x, y = jnp.where(alive, x + t * dx, x), jnp.where(alive, y + t * dy, y)
+    z = jnp.where(alive, 0 * z, z)
+    opl = jnp.where(alive, opl + n1 * t, opl)
+    positions = jnp.stack([x, y, z + lens.image_z], -1)
+    directions = jnp.stack([dx, dy, dz], -1)
+    return positions, directions, status, where_failed, opl, path
 
 
 @eqx.filter_jit
@@ -100,6 +134,7 @@ def trace(
     *,
     record_path: bool = False,
     tolerance: float | None = None,
+    chunk: int = 4096,
 ) -> TraceResult:
     """Trace rays from object space through every surface to the image plane.
 
@@ -111,6 +146,9 @@ def trace(
         record_path: also return the hit point on every surface.
         tolerance: largest final Newton step (mm) of a converged aspheric hit; default
             1e-4 mm in float32 and 1e-9 mm in float64.
+        chunk: rays traced together through all surfaces (their state stays in cache);
+            rays are padded to a multiple of it. With several devices (e.g. after
+            `jaxbokeh.use_cpu_cores()`), the chunks are sharded across them.
 
     Returns:
         `TraceResult` at the image plane, global frame, with a per-ray status.
@@ -122,30 +160,29 @@ def trace(
     d, nonzero = _normalized(rays.directions)
     nrays = rays.count
     status = jnp.where(nonzero, st.OK, st.MISSED).astype(jnp.int32)
-    lam = rays.wavelength
-    n0 = jnp.broadcast_to(lens.object_index, (nrays,))
-    carry = (
-        rays.origins[:, 0], rays.origins[:, 1], rays.origins[:, 2],
-        d[:, 0], d[:, 1], d[:, 2], n0, jnp.zeros((nrays,), dtype),
-        status, jnp.full((nrays,), -1, jnp.int32), (jnp.int32(0), lam),
+    ndev = jax.local_device_count() if nrays >= 2 * chunk else 1
+    chunk = max(1, min(chunk, -(-nrays // ndev)))
+    nchunks = -(-nrays // (chunk * ndev)) * ndev
+    pad = nchunks * chunk - nrays
+    padded = lambda a: jnp.pad(a, [(0, pad)] + [(0, 0)] * (a.ndim - 1)).reshape(  # noqa: E731
+        (nchunks, chunk) + a.shape[1:]
     )
-    t_prev = jnp.concatenate([jnp.zeros((1,), dtype), lens.thickness[:-1]])
-    xs = (
-        lens.curvature, lens.conic, lens.even, lens.odd, lens.proxy_curvature, lens.proxy_lo,
-        lens.proxy_hi, lens.aspheric, lens.semi_diameter, t_prev, lens.nd, lens.vd, lens.vertices,
-    )
-    step = lambda cr, s: _step(solver, tolerance, record_path, cr, s)  # noqa: E731
-    carry, path = jax.lax.scan(step, carry, xs)
-    x, y, z, dx, dy, dz, n1, opl, status, where_failed, _ = carry
-    # to the image plane (flat, unvignetted)
-    z = z - lens.thickness[-1]
-    ok = dz > 0
-    t = jnp.where(ok, -z / jnp.where(ok, dz, 1), 0)
-    alive = (status == st.OK) & ok
-    status = jnp.where((status == st.OK) & ~ok, st.MISSED, status)
-    where_failed = jnp.where((where_failed < 0) & ~alive & (status != st.OK), lens.num_surfaces, where_failed)
-    x, y, z = (jnp.where(alive, x + t * dx, x), jnp.where(alive, y + t * dy, y), jnp.where(alive, 0 * z, z))
-    opl = jnp.where(alive, opl + n1 * t, opl)
-    positions = jnp.stack([x, y, z + lens.image_z], -1)
-    directions = jnp.stack([dx, dy, dz], -1)
+    args = tuple(padded(a) for a in (rays.origins, d, rays.wavelength, status))
+
+    def run(lens, args):
+        fn = lambda a: _trace_chunk(lens, *a, solver, tolerance, record_path)  # noqa: E731
+        return jax.lax.map(fn, args)
+
+    if ndev > 1:  # one shard of chunks per device (XLA:CPU runs a kernel on one core)
+        mesh = Mesh(np.array(jax.local_devices()), ("rays",))
+        run = jax.shard_map(
+            run, mesh=mesh, in_specs=(P(), P("rays")), out_specs=P("rays"), check_vma=False
+        )
+    outs = run(lens, args)
+    unpad = lambda a: a.reshape((nchunks * chunk,) + a.shape[2:])[:nrays]  # noqa: E731
+    positions, directions, status, where_failed, opl = (unpad(a) for a in outs[:5])
+    path = None
+    if record_path:
+        p = jnp.moveaxis(outs[5], 0, 1)  # (surfaces, nchunks, chunk, 3)
+        path = p.reshape((p.shape[0], nchunks * chunk, 3))[:, :nrays]
     return TraceResult(positions, directions, status, where_failed, opl, path)
