@@ -1,0 +1,277 @@
+"""The `jaxbokeh` command: `info` (paraxial data as JSON) and `trace` (rays to .npz).
+
+Run in-process through `jaxbokeh.cli.main` (fast); one test runs the installed console
+script. `--x64` flips jax's global x64 flag in-process; tests/conftest.py already enables
+x64 for the whole session, so that is harmless here.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pathlib
+import subprocess
+import sys
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+import yaml
+
+import jaxbokeh
+from jaxbokeh.cli import main
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+LENSES = ROOT / "configs" / "lenses"
+ASPHERIC = LENSES / "us8427765_ex1_compact_f2.1.yaml"  # 11 surfaces, 5 of them aspheric
+SPHERICAL = LENSES / "telephoto250_sigler_spherical.yaml"  # 7 spherical surfaces
+
+
+def _info(capsys, *args) -> dict:
+    assert main(["info", *map(str, args), "--json"]) == 0
+    out, err = capsys.readouterr()
+    return json.loads(out)
+
+
+def _trace(capsys, lens, out, *args) -> tuple[dict, str]:
+    assert main(["trace", str(lens), "--out", str(out), *map(str, args)]) == 0
+    stdout, _ = capsys.readouterr()
+    assert f"wrote {out}" in stdout
+    with np.load(out) as f:
+        return {k: f[k] for k in f.files}, stdout
+
+
+def _check_result(res: dict, n: int, lens_path: pathlib.Path, dtype, z_image=None) -> None:
+    assert res["positions"].shape == (n, 3) and res["positions"].dtype == dtype
+    assert res["directions"].shape == (n, 3) and res["directions"].dtype == dtype
+    assert res["status"].shape == (n,) and np.issubdtype(res["status"].dtype, np.integer)
+    assert res["surface"].shape == (n,) and res["optical_path"].shape == (n,)
+    assert np.all(np.isfinite(res["positions"])) and np.all(np.isfinite(res["directions"]))
+    assert set(np.unique(res["status"])) <= set(jaxbokeh.status.NAMES)
+    ok = res["status"] == jaxbokeh.status.OK
+    assert ok.any()
+    if z_image is None:  # the image plane of the data sheet
+        z_image = sum(s.thickness for s in jaxbokeh.load_prescription(lens_path).surfaces)
+    rtol = 1e-12 if dtype == np.float64 else 1e-6
+    np.testing.assert_allclose(res["positions"][ok, 2], z_image, rtol=rtol)
+    np.testing.assert_array_equal(res["surface"][ok], -1)
+
+
+def _write_rays(lens_path, n_side=16):
+    """Parallel rays inside the entrance pupil, as (origins, directions) float64 arrays.
+
+    16 x 16 rays, like `--grid 16`, so that all float32 traces of one lens share one
+    compilation."""
+    lens = jaxbokeh.load_lens(lens_path, jnp.float64)
+    epd = float(jaxbokeh.paraxial(lens).epd)
+    u = np.linspace(-0.3, 0.3, n_side) * epd  # corners at 0.42 EPD: inside the pupil
+    gx, gy = np.meshgrid(u, u)
+    o = np.stack([gx.ravel(), gy.ravel(), np.full(gx.size, -5.0)], -1)
+    d = np.tile([0.0, 0.0, 1.0], (gx.size, 1))
+    return o, d
+
+
+# ----------------------------------------------------------------------------------------
+# info
+
+
+@pytest.mark.parametrize("lens_path", [ASPHERIC, SPHERICAL], ids=["aspheric", "spherical"])
+def test_info_json_matches_paraxial(capsys, lens_path):
+    s = _info(capsys, lens_path)
+    for key in ("efl", "bfl", "fno"):
+        assert isinstance(s[key], float) and np.isfinite(s[key]) and s[key] > 0
+    px32 = jaxbokeh.paraxial(jaxbokeh.load_lens(lens_path, jnp.float32))  # the default
+    px64 = jaxbokeh.paraxial(jaxbokeh.load_lens(lens_path, jnp.float64))
+    for key in ("efl", "bfl", "fno", "epd", "entrance_pupil_z", "total_track"):
+        assert s[key] == pytest.approx(float(getattr(px32, key)), rel=1e-6), key
+        assert s[key] == pytest.approx(float(getattr(px64, key)), rel=1e-4, abs=1e-4), key
+    p = jaxbokeh.load_prescription(lens_path)
+    assert s["name"] == p.name and s["file"] == str(lens_path)
+    assert s["surfaces"] == len(p.surfaces) and s["stop_surface"] == p.stop_index
+    assert s["aspheric_surfaces"] == [i for i, x in enumerate(p.surfaces) if x.is_aspheric]
+
+
+def test_info_values_are_millimetres(capsys):
+    s = _info(capsys, ASPHERIC)
+    # the data sheet's own y-nu check (paraxial_check_by_us): EFL 30.8057, BFL 21.4472 mm
+    assert s["efl"] == pytest.approx(30.8057, abs=2e-3)
+    assert s["bfl"] == pytest.approx(21.4472, abs=2e-3)
+    assert s["fno"] == pytest.approx(s["efl"] / s["epd"])
+
+
+def test_info_x64(capsys):
+    s = _info(capsys, SPHERICAL, "--x64")
+    px = jaxbokeh.paraxial(jaxbokeh.load_lens(SPHERICAL, jnp.float64))
+    for key in ("efl", "bfl", "fno"):
+        assert s[key] == pytest.approx(float(getattr(px, key)), rel=1e-12), key
+
+
+def test_info_text(capsys, tmp_path):
+    data = yaml.safe_load(SPHERICAL.read_text())
+    data["image_distance"] = 100.0  # gives a load note
+    path = tmp_path / "lens.yaml"
+    path.write_text(yaml.safe_dump(data))
+    assert main(["info", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith(f"{data['name']}  ({path})")
+    assert "EFL 249.56" in out and "BFL 105.07" in out and "F/5.42" in out
+    assert "image distance 100.0000 mm" in out
+    assert "note: image_distance 100.0 replaces the last surface's thickness" in out
+
+
+# ----------------------------------------------------------------------------------------
+# trace
+
+
+def test_trace_rays_npz(capsys, tmp_path):
+    o, d = _write_rays(ASPHERIC)
+    rays = tmp_path / "r.npz"
+    np.savez(rays, origins=o, directions=d)
+    res, stdout = _trace(capsys, ASPHERIC, tmp_path / "o.npz", "--rays", rays)
+    _check_result(res, len(o), ASPHERIC, np.float32)
+    assert f"traced {len(o)} rays through 11 surfaces" in stdout
+    np.testing.assert_array_equal(res["origins"], o.astype(np.float32))
+    assert np.all(res["status"] == jaxbokeh.status.OK)  # all well inside the pupil
+    # the same as tracing in Python
+    lens = jaxbokeh.load_lens(ASPHERIC)
+    ref = jaxbokeh.trace(lens, jaxbokeh.Rays(o, d, dtype=jnp.float32), jaxbokeh.FalsePosition(3))
+    np.testing.assert_allclose(res["positions"], np.asarray(ref.positions), rtol=0, atol=1e-5)
+    np.testing.assert_array_equal(res["status"], np.asarray(ref.status))
+
+
+def test_trace_rays_csv(capsys, tmp_path):
+    o, d = _write_rays(ASPHERIC)
+    rays = tmp_path / "r.csv"
+    rows = "\n".join(",".join(repr(float(v)) for v in row) for row in np.hstack([o, d]))
+    rays.write_text("x,y,z,dx,dy,dz\n" + rows + "\n")
+    out = tmp_path / "sub" / "o.npz"  # the output folder is created
+    res, _ = _trace(capsys, ASPHERIC, out, "--rays", rays)
+    _check_result(res, len(o), ASPHERIC, np.float32)
+    np.savez(tmp_path / "r.npz", origins=o, directions=d)
+    res_npz, _ = _trace(capsys, ASPHERIC, tmp_path / "o2.npz", "--rays", tmp_path / "r.npz")
+    for key in ("positions", "directions", "status"):
+        np.testing.assert_array_equal(res[key], res_npz[key])
+
+
+def test_trace_grid_field(capsys, tmp_path):
+    res, stdout = _trace(capsys, ASPHERIC, tmp_path / "g.npz", "--grid", 16, "--field-deg", 5)
+    _check_result(res, 256, ASPHERIC, np.float32)
+    th = np.deg2rad(5.0)
+    np.testing.assert_allclose(
+        res["input_directions"], [[0, np.sin(th), np.cos(th)]] * 256, atol=1e-7
+    )
+    vignetted = res["status"] == jaxbokeh.status.VIGNETTED
+    assert vignetted.any()  # the grid overfills the pupil, so the stop trims it
+    assert "traced 256 rays" in stdout
+
+
+def test_trace_x64(capsys, tmp_path):
+    o, d = _write_rays(SPHERICAL, n_side=4)
+    rays = tmp_path / "r.npz"
+    np.savez(rays, origins=o, directions=d)
+    res, _ = _trace(capsys, SPHERICAL, tmp_path / "x.npz", "--rays", rays, "--x64", "--focus")
+    # --focus: the image plane moves to the paraxial focus (last thickness = BFL)
+    bfl = float(jaxbokeh.paraxial(jaxbokeh.load_lens(SPHERICAL, jnp.float64)).bfl)
+    p = jaxbokeh.load_prescription(SPHERICAL)
+    z_image = sum(s.thickness for s in p.surfaces[:-1]) + bfl
+    _check_result(res, 16, SPHERICAL, np.float64, z_image)
+    assert np.all(res["status"] == jaxbokeh.status.OK)
+    np.testing.assert_array_equal(res["origins"], o)  # float64 all the way
+    # near focus, the paraxial-zone rays converge (spherical aberration is small at 0.3 EPD)
+    assert np.max(np.hypot(res["positions"][:, 0], res["positions"][:, 1])) < 0.5
+
+
+# ----------------------------------------------------------------------------------------
+# errors
+
+
+def _bad_lens(tmp_path) -> pathlib.Path:
+    data = yaml.safe_load(SPHERICAL.read_text())
+    data["surfaces"][1]["conic"] = "abc"
+    path = tmp_path / "bad_lens.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+@pytest.mark.parametrize("command", ["info", "trace"])
+def test_bad_lens_exit_1_with_one_message(capsys, tmp_path, command):
+    path = _bad_lens(tmp_path)
+    args = [command, str(path)] + (
+        ["--grid", "4", "--out", str(tmp_path / "o.npz")] if command == "trace" else ["--json"]
+    )
+    assert main(args) == 1
+    out, err = capsys.readouterr()
+    assert out == ""
+    assert err.count("jaxbokeh: error:") == 1
+    assert f"{path}: surfaces[1].conic: expected a number, got str 'abc'" in err
+    assert "Traceback" not in err
+    assert not (tmp_path / "o.npz").exists()
+
+
+def test_missing_lens_file(capsys, tmp_path):
+    assert main(["info", str(tmp_path / "nope.yaml")]) == 1
+    err = capsys.readouterr().err
+    assert f"{tmp_path / 'nope.yaml'}: cannot read file" in err
+
+
+def test_bad_rays_file(capsys, tmp_path):
+    rays = tmp_path / "r.csv"
+    rays.write_text("0,0,0,0,zero,1\n")
+    out = tmp_path / "o.npz"
+    assert main(["trace", str(SPHERICAL), "--rays", str(rays), "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert f"jaxbokeh: error: {rays}: line 1, column dy: expected a number, got 'zero'" in err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("extra", "fragment"),
+    [
+        ([], "give exactly one of --rays FILE or --grid N"),
+        (["--grid", "4", "--rays", "r.npz"], "give exactly one of --rays FILE or --grid N"),
+        (["--grid", "0"], "--grid must be >= 1, got 0"),
+    ],
+    ids=["neither", "both", "empty-grid"],
+)
+def test_trace_source_usage_errors(capsys, tmp_path, extra, fragment):
+    out = tmp_path / "o.npz"
+    assert main(["trace", str(SPHERICAL), "--out", str(out), *extra]) == 2
+    assert fragment in capsys.readouterr().err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("name", ["o.csv", "o", "o.npy"])
+def test_trace_out_must_be_npz(capsys, tmp_path, name):
+    out = tmp_path / name
+    assert main(["trace", str(SPHERICAL), "--grid", "2", "--out", str(out)]) == 2
+    assert "--out must name a .npz file" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []  # in particular no "o.csv.npz"
+
+
+def test_usage_errors_from_argparse(capsys):
+    with pytest.raises(SystemExit) as info:
+        main([])
+    assert info.value.code == 2
+    with pytest.raises(SystemExit) as info:
+        main(["trace", str(SPHERICAL), "--grid", "4"])  # --out is required
+    assert info.value.code == 2
+    assert "--out" in capsys.readouterr().err
+
+
+# ----------------------------------------------------------------------------------------
+# the installed console script
+
+
+def test_console_script():
+    exe = pathlib.Path(sys.executable).parent / "jaxbokeh"
+    if not exe.exists():
+        pytest.skip(f"console script not installed next to {sys.executable}")
+    env = dict(os.environ, JAX_PLATFORMS="cpu")
+    good = subprocess.run(
+        [exe, "info", str(ASPHERIC), "--json"], capture_output=True, text=True, env=env, timeout=120
+    )
+    assert good.returncode == 0, good.stderr
+    s = json.loads(good.stdout)
+    px = jaxbokeh.paraxial(jaxbokeh.load_lens(ASPHERIC, jnp.float32))
+    for key in ("efl", "bfl", "fno"):
+        assert s[key] == pytest.approx(float(getattr(px, key)), rel=1e-6)
