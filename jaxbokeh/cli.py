@@ -1,8 +1,8 @@
 """The `jaxbokeh` command: lens summaries and ray traces from the shell.
 
-    jaxbokeh info LENS [--json]
-    jaxbokeh trace LENS (--rays RAYS | --grid N [--field-deg F]) --out OUT.npz [--x64]
-                   [--wavelength-nm 587.56] [--focus] [--iterations K]
+jaxbokeh info LENS [--json]
+jaxbokeh trace LENS (--rays RAYS | --grid N [--field-deg F]) --out OUT.npz [--x64]
+               [--wavelength-nm 587.56] [--focus] [--iterations K]
 """
 
 from __future__ import annotations
@@ -15,7 +15,9 @@ import time
 
 DEFAULT_LENS = (
     pathlib.Path(__file__).resolve().parent.parent
-    / "configs" / "lenses" / "us8427765_ex1_compact_f2.1.yaml"
+    / "configs"
+    / "lenses"
+    / "us8427765_ex1_compact_f2.1.yaml"
 )
 
 
@@ -133,8 +135,10 @@ def _cmd_trace(args) -> int:
         return 1
     counts = np.bincount(np.asarray(res.status), minlength=len(status.NAMES))
     summary = ", ".join(f"{status.NAMES[i]} {int(c)}" for i, c in enumerate(counts) if c)
-    print(f"traced {rays.count} rays through {lens.num_surfaces} surfaces in {elapsed:.3f} s "
-          f"(incl. compilation): {summary}; wrote {out}")
+    print(
+        f"traced {rays.count} rays through {lens.num_surfaces} surfaces in {elapsed:.3f} s "
+        f"(incl. compilation): {summary}; wrote {out}"
+    )
     return 0
 
 

@@ -32,14 +32,7 @@ NUMPY_FILE_FUNCTIONS = {
     "savetxt",
 }
 
-# Known violations, reported to the owners of those packages rather than fixed here.
-# lens/_build.py imports the Prescription dataclass from jaxbokeh.io._prescription, a module
-# that imports yaml and pathlib at import time, so `jaxbokeh.lens` depends on the file layer
-# (and io <-> lens import each other). The import only serves a type annotation: guard it
-# with `if TYPE_CHECKING:` or move Prescription/SurfaceSpec to a numerics-side module.
-KNOWN = {
-    ("jaxbokeh/lens/_build.py", "imports jaxbokeh.io._prescription"),
-}
+KNOWN: set[tuple[str, str]] = set()  # none: lens/_build.py imports Prescription only for typing
 
 
 def _modules(package: str) -> list[pathlib.Path]:
@@ -133,16 +126,6 @@ def test_numerics_modules_exist():
 def test_numerics_module_does_no_file_io(path):
     new = _violations(path) - KNOWN
     assert not new, f"file I/O in a pure numerics module: {sorted(new)}"
-
-
-@pytest.mark.xfail(
-    strict=True,
-    reason="known: jaxbokeh/lens/_build.py imports Prescription from jaxbokeh.io._prescription "
-    "(yaml at import time); when fixed, remove the entry from KNOWN and this marker",
-)
-def test_no_known_violations_remain():
-    still = set().union(*(_violations(p) for p in ALL)) & KNOWN
-    assert not still, sorted(still)
 
 
 # the checker itself

@@ -10,6 +10,12 @@ from jaxbokeh.io._prescription import (
 )
 
 __all__ = [
-    "Prescription", "PrescriptionError", "RaysFileError", "SurfaceSpec", "load_lens",
-    "load_prescription", "load_rays", "parse_prescription",
+    "Prescription",
+    "PrescriptionError",
+    "RaysFileError",
+    "SurfaceSpec",
+    "load_lens",
+    "load_prescription",
+    "load_rays",
+    "parse_prescription",
 ]

@@ -20,13 +20,26 @@ import numpy as np
 import yaml
 
 __all__ = [
-    "Prescription", "PrescriptionError", "SurfaceSpec", "load_prescription", "parse_prescription",
+    "Prescription",
+    "PrescriptionError",
+    "SurfaceSpec",
+    "load_prescription",
+    "parse_prescription",
 ]
 
 _TOP_KEYS = {"name", "surfaces", "image_distance", "object_index"}
 _INFO_TOP_KEYS = {
-    "id", "kind", "notes", "source", "reference", "schema", "patent", "commercial_lens",
-    "paraxial_check_by_us", "description", "units",
+    "id",
+    "kind",
+    "notes",
+    "source",
+    "reference",
+    "schema",
+    "patent",
+    "commercial_lens",
+    "paraxial_check_by_us",
+    "description",
+    "units",
 }
 _SURFACE_KEYS = {"radius", "thickness", "material", "semi_diameter", "conic", "aspheric", "stop"}
 _INFO_SURFACE_KEYS = {"id", "kind", "notes", "thickness_variable", "label", "comment"}

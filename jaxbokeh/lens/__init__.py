@@ -11,6 +11,14 @@ from jaxbokeh.lens._system import (
 )
 
 __all__ = [
-    "C_LINE_NM", "D_LINE_NM", "F_LINE_NM", "LensSystem", "ParaxialData", "cauchy_index",
-    "focus_at_infinity", "lens_from_prescription", "paraxial", "paraxial_trace",
+    "C_LINE_NM",
+    "D_LINE_NM",
+    "F_LINE_NM",
+    "LensSystem",
+    "ParaxialData",
+    "cauchy_index",
+    "focus_at_infinity",
+    "lens_from_prescription",
+    "paraxial",
+    "paraxial_trace",
 ]

@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import jax.numpy as jnp
 import numpy as np
 
-from jaxbokeh.io._prescription import Prescription
 from jaxbokeh.lens._system import LensSystem
 from jaxbokeh.solvers._proxy import build_proxy
+
+if TYPE_CHECKING:  # a plain dataclass; the numerics never import the file layer
+    from jaxbokeh.io._prescription import Prescription
 
 __all__ = ["lens_from_prescription"]
 
@@ -35,7 +38,9 @@ def lens_from_prescription(p: Prescription, dtype=jnp.float32) -> LensSystem:
     s = p.surfaces
     even, odd = _coefficient_arrays(s)
     proxies = [
-        build_proxy(x.curvature, x.conic, dict(x.aspheric), x.semi_diameter) if x.is_aspheric else None
+        build_proxy(x.curvature, x.conic, dict(x.aspheric), x.semi_diameter)
+        if x.is_aspheric
+        else None
         for x in s
     ]
     pc = np.array([0.0 if q is None else q.curvature for q in proxies])

@@ -76,7 +76,9 @@ class LensSystem(eqx.Module):
     @property
     def vertices(self) -> Float[Array, " s"]:
         """Axial position of each surface vertex (mm), first vertex at z = 0."""
-        return jnp.concatenate([jnp.zeros((1,), self.thickness.dtype), jnp.cumsum(self.thickness[:-1])])
+        return jnp.concatenate(
+            [jnp.zeros((1,), self.thickness.dtype), jnp.cumsum(self.thickness[:-1])]
+        )
 
     @property
     def dispersion(self) -> Float[Array, " s"]:

@@ -54,7 +54,7 @@ def _poly_odd(r2, odd):
     return val * r, der * inv_r
 
 
-def sag_and_slope(r2: Float[Array, "..."], c, k, even, odd):
+def sag_and_slope(r2: Float[Array, ...], c, k, even, odd):
     """Sag z (mm) and g = (dz/dr) / r (1/mm) at squared radius r2 (mm^2).
 
     The surface normal follows from g: n ~ (-g x, -g y, 1).

@@ -6,4 +6,13 @@ from jaxbokeh.trace._rays import Rays, TraceResult
 from jaxbokeh.trace._sources import collimated_grid
 from jaxbokeh.trace._trace import DEFAULT_SOLVER, trace
 
-__all__ = ["DEFAULT_SOLVER", "Rays", "TraceResult", "asphere_hit", "collimated_grid", "quadric_hit", "status", "trace"]
+__all__ = [
+    "DEFAULT_SOLVER",
+    "Rays",
+    "TraceResult",
+    "asphere_hit",
+    "collimated_grid",
+    "quadric_hit",
+    "status",
+    "trace",
+]

@@ -75,15 +75,26 @@ def _step(solver, tol, record, carry, surf):
     alive = (status == st.OK) & (code == st.OK)
     keep = lambda new, old: jnp.where(alive, new, old)  # noqa: E731
     out = (
-        keep(hx, x), keep(hy, y), keep(hz, z),
-        keep(dnew[0], dx), keep(dnew[1], dy), keep(dnew[2], dz),
-        keep(n2, n1), keep(opl + n1 * t, opl),
+        keep(hx, x),
+        keep(hy, y),
+        keep(hz, z),
+        keep(dnew[0], dx),
+        keep(dnew[1], dy),
+        keep(dnew[2], dz),
+        keep(n2, n1),
+        keep(opl + n1 * t, opl),
         jnp.where((status == st.OK) & (code != st.OK), code, status),
         jnp.where((status == st.OK) & (code != st.OK), index[0], where_failed),
         (index[0] + 1, index[1]),
     )
     rec = jnp.stack([out[0], out[1], out[2] + vertex], -1) if record else None
     return out, rec
+
+
+def _to_chunks(a, nchunks, chunk):
+    pad = nchunks * chunk - a.shape[0]
+    a = jnp.pad(a, [(0, pad)] + [(0, 0)] * (a.ndim - 1))
+    return a.reshape((nchunks, chunk) + a.shape[1:])
 
 
 def _normalized(v):
@@ -98,14 +109,33 @@ def _trace_chunk(lens, origins, d, lam, status, solver, tolerance, record_path):
     nrays = origins.shape[0]
     n0 = jnp.broadcast_to(lens.object_index, (nrays,))
     carry = (
-        origins[:, 0], origins[:, 1], origins[:, 2],
-        d[:, 0], d[:, 1], d[:, 2], n0, jnp.zeros((nrays,), dtype),
-        status, jnp.full((nrays,), -1, jnp.int32), (jnp.int32(0), w),
+        origins[:, 0],
+        origins[:, 1],
+        origins[:, 2],
+        d[:, 0],
+        d[:, 1],
+        d[:, 2],
+        n0,
+        jnp.zeros((nrays,), dtype),
+        status,
+        jnp.full((nrays,), -1, jnp.int32),
+        (jnp.int32(0), w),
     )
     t_prev = jnp.concatenate([jnp.zeros((1,), dtype), lens.thickness[:-1]])
     xs = (
-        lens.curvature, lens.conic, lens.even, lens.odd, lens.proxy_curvature, lens.proxy_lo,
-        lens.proxy_hi, lens.aspheric, lens.semi_diameter, t_prev, lens.nd, lens.dispersion, lens.vertices,
+        lens.curvature,
+        lens.conic,
+        lens.even,
+        lens.odd,
+        lens.proxy_curvature,
+        lens.proxy_lo,
+        lens.proxy_hi,
+        lens.aspheric,
+        lens.semi_diameter,
+        t_prev,
+        lens.nd,
+        lens.dispersion,
+        lens.vertices,
     )
     step = jax.checkpoint(lambda cr, s: _step(solver, tolerance, record_path, cr, s))
     carry, path = jax.lax.scan(step, carry, xs)
@@ -163,15 +193,10 @@ def trace(
     ndev = jax.local_device_count() if nrays >= 2 * chunk else 1
     chunk = max(1, min(chunk, -(-nrays // ndev)))
     nchunks = -(-nrays // (chunk * ndev)) * ndev
-    pad = nchunks * chunk - nrays
-    padded = lambda a: jnp.pad(a, [(0, pad)] + [(0, 0)] * (a.ndim - 1)).reshape(  # noqa: E731
-        (nchunks, chunk) + a.shape[1:]
-    )
-    args = tuple(padded(a) for a in (rays.origins, d, rays.wavelength, status))
+    args = tuple(_to_chunks(a, nchunks, chunk) for a in (rays.origins, d, rays.wavelength, status))
 
     def run(lens, args):
-        fn = lambda a: _trace_chunk(lens, *a, solver, tolerance, record_path)  # noqa: E731
-        return jax.lax.map(fn, args)
+        return jax.lax.map(lambda a: _trace_chunk(lens, *a, solver, tolerance, record_path), args)
 
     if ndev > 1:  # one shard of chunks per device (XLA:CPU runs a kernel on one core)
         mesh = Mesh(np.array(jax.local_devices()), ("rays",))
@@ -179,8 +204,9 @@ def trace(
             run, mesh=mesh, in_specs=(P(), P("rays")), out_specs=P("rays"), check_vma=False
         )
     outs = run(lens, args)
-    unpad = lambda a: a.reshape((nchunks * chunk,) + a.shape[2:])[:nrays]  # noqa: E731
-    positions, directions, status, where_failed, opl = (unpad(a) for a in outs[:5])
+    positions, directions, status, where_failed, opl = (
+        a.reshape((nchunks * chunk,) + a.shape[2:])[:nrays] for a in outs[:5]
+    )
     path = None
     if record_path:
         p = jnp.moveaxis(outs[5], 0, 1)  # (surfaces, nchunks, chunk, 3)

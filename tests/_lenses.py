@@ -1,0 +1,29 @@
+"""Small lenses built in code for the analytic tests (mm)."""
+
+import jax.numpy as jnp
+
+from jaxbokeh import lens_from_prescription, parse_prescription
+
+
+def surface(radius, thickness, nd=None, sd=10.0, conic=0.0, aspheric=None, stop=False):
+    return {
+        "radius": radius,
+        "thickness": thickness,
+        "semi_diameter": sd,
+        "conic": conic,
+        "material": None if nd is None else {"nd": nd},
+        "aspheric": aspheric or {},
+        "stop": stop,
+    }
+
+
+def make_lens(surfaces, dtype=jnp.float64, name="test"):
+    return lens_from_prescription(parse_prescription({"name": name, "surfaces": surfaces}), dtype)
+
+
+def axial_fan(n, h_max, z0=-1.0, dtype=jnp.float64):
+    """Rays parallel to the axis at heights 0 .. h_max along y (n of them)."""
+    y = jnp.linspace(0.0, h_max, n, dtype=dtype)
+    o = jnp.stack([jnp.zeros_like(y), y, jnp.full_like(y, z0)], -1)
+    d = jnp.broadcast_to(jnp.asarray([0.0, 0.0, 1.0], dtype), o.shape)
+    return o, d
