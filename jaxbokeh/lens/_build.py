@@ -26,9 +26,11 @@ def _coefficient_arrays(surfaces):
     odd = np.zeros((len(surfaces), no))
     for i, s in enumerate(surfaces):
         for p, a in s.aspheric.items():
-            if p % 2 == 0 and ne:
+            if a == 0:
+                continue
+            if p % 2 == 0:
                 even[i, p // 2 - 1] = a
-            elif p % 2 == 1 and no:
+            else:
                 odd[i, (p - 1) // 2] = a
     return even, odd
 
