@@ -1,0 +1,250 @@
+"""Throughput of `jaxbokeh.trace`: rays x surfaces per second, forward and value-and-grad.
+
+For every lens in the config: an n x n collimated grid (`jaxbokeh.collimated_grid`, fill
+1.1 of the paraxial entrance pupil, so part of the grid is vignetted -- those rays are
+still traced and counted) at a moderate field angle, traced
+
+* forward: `jaxbokeh.trace(lens, rays)`;
+* value_and_grad: `eqx.filter_value_and_grad` of sum |xy|^2 of the valid rays' image
+  positions with respect to the `LensSystem` (every floating leaf);
+
+rate = rays * surfaces / median wall time of `repeats` calls after the first; `compile_s`
+is the first call minus that median. When Optiland is importable in the same Python, the
+same lens (nd-only media) and the same float64 rays go through its NumPy trace
+(`record=False`), and jaxbokeh's forward rows at that size get `vs_optiland` = Optiland's
+median / jaxbokeh's median.
+
+    python experiments/bench_trace.py [--config configs/bench_trace.yaml] [--quick] [--out DIR]
+
+Writes `out_json` / `out_md` from the config (with --quick: only when --out is given).
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import functools
+import importlib.metadata
+import json
+import os
+import pathlib
+import platform
+import statistics
+import sys
+import time
+
+import yaml
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+LENS_DIR = ROOT / "configs" / "lenses"
+DEFAULT_CONFIG = ROOT / "configs" / "bench_trace.yaml"
+DEFAULTS = dict(
+    lenses="all", field_deg=10.0, field_overrides={}, sizes=[512, 1024], dtypes=["float32"],
+    sizes_float64=None, modes=["forward", "value_and_grad"], repeats=5, cpu_devices=0,
+    optiland=True, optiland_sizes=[512], optiland_repeats=3,
+    out_json="figures/bench_trace.json", out_md="figures/bench_trace.md",
+)  # fmt: skip
+QUICK = dict(
+    lenses=["dgauss50_US2673491_tronnier_spherical", "sony_fe55_f1.8_za_US20150092100_ex1"],
+    sizes=[64], sizes_float64=[64], repeats=2, optiland_sizes=[64], optiland_repeats=1,
+)  # fmt: skip
+
+
+def load_config(path=DEFAULT_CONFIG, quick=False) -> dict:
+    cfg = dict(DEFAULTS)
+    cfg.update(yaml.safe_load(pathlib.Path(path).read_text()) or {})
+    unknown = set(cfg) - set(DEFAULTS)
+    if unknown:
+        raise ValueError(f"{path}: unknown keys {sorted(unknown)}")
+    if quick:
+        cfg.update(QUICK)
+    return cfg
+
+
+def _lens_names(cfg):
+    if cfg["lenses"] == "all":
+        return sorted(p.stem for p in LENS_DIR.glob("*.yaml"))
+    return list(cfg["lenses"])
+
+
+def _timed(fn, repeats):
+    """(first call, [later calls]) wall times in s, waiting for every output; last output."""
+    import jax
+
+    times = []
+    for _ in range(repeats + 1):
+        t0 = time.perf_counter()
+        out = jax.block_until_ready(fn())
+        times.append(time.perf_counter() - t0)
+    return times[0], times[1:], out
+
+
+def _loss(lens, rays):
+    import jax.numpy as jnp
+
+    import jaxbokeh as jb
+
+    res = jb.trace(lens, rays)
+    xy2 = res.positions[:, 0] ** 2 + res.positions[:, 1] ** 2
+    return jnp.sum(jnp.where(res.status == 0, xy2, 0))
+
+
+def _optiland_peer():
+    try:
+        import optiland  # noqa: F401
+    except ImportError:
+        return None, None
+    sys.path.insert(0, str(ROOT / "tests"))
+    from optiland_peer import optiland_lens, optiland_trace
+
+    return importlib.metadata.version("optiland"), (optiland_lens, optiland_trace)
+
+
+def _row(name, nsurf, n, engine, dtype, mode, first, runs, valid):
+    med = statistics.median(runs)
+    return dict(
+        lens=name, surfaces=nsurf, rays=n * n, engine=engine, dtype=dtype, mode=mode,
+        first_call_s=first, compile_s=max(first - med, 0.0), median_s=med, runs_s=runs,
+        rays_surfaces_per_s=n * n * nsurf / med, valid_fraction=valid,
+    )  # fmt: skip
+
+
+def run_benchmark(cfg: dict, log=print) -> dict:
+    """Run the benchmark described by `cfg` (see `DEFAULTS`); returns meta and rows."""
+    import equinox as eqx
+    import jax
+    import jax.numpy as jnp
+    import numpy as np
+
+    import jaxbokeh as jb
+    from jaxbokeh.trace import DEFAULT_SOLVER
+
+    x64 = bool(jax.config.jax_enable_x64)
+    if "float64" in cfg["dtypes"] and not x64:
+        raise RuntimeError("float64 requested but jax_enable_x64 is off")
+    opt_version, peer = _optiland_peer() if cfg["optiland"] else (None, None)
+    value_and_grad = eqx.filter_jit(eqx.filter_value_and_grad(_loss))
+    rows = []
+    for name in _lens_names(cfg):
+        path = LENS_DIR / f"{name}.yaml"
+        prescription = jb.load_prescription(path)
+        nsurf = len(prescription.surfaces)
+        field = float(cfg["field_overrides"].get(name, cfg["field_deg"]))
+        for dtype in cfg["dtypes"]:
+            lens = jb.load_lens(path, getattr(jnp, dtype))
+            sizes = cfg["sizes"]
+            if dtype == "float64" and cfg["sizes_float64"] is not None:
+                sizes = [n for n in sizes if n in cfg["sizes_float64"]]
+            for n in sizes:
+                rays = jb.collimated_grid(lens, n, field, dtype=lens.dtype)
+                new, valid = [], None
+                for mode in cfg["modes"]:
+                    if mode not in ("forward", "value_and_grad"):
+                        raise ValueError(f"unknown mode {mode!r}")
+                    fn = jb.trace if mode == "forward" else value_and_grad
+                    first, runs, out = _timed(functools.partial(fn, lens, rays), cfg["repeats"])
+                    if mode == "forward":  # the first call compiled it: nothing traced before
+                        valid = float(jnp.mean(out.status == 0))
+                    new.append(_row(name, nsurf, n, "jaxbokeh", dtype, mode, first, runs, None))
+                if valid is None:
+                    valid = float(jnp.mean(jb.trace(lens, rays).status == 0))
+                for r in new:
+                    r["valid_fraction"] = valid
+                    log(_line(r))
+                rows += new
+        if peer is None:
+            continue
+        optiland_lens, optiland_trace = peer
+        op = optiland_lens(prescription)
+        lens = jb.load_lens(path, jnp.float64 if x64 else jnp.float32)
+        for n in cfg["optiland_sizes"]:
+            rays = jb.collimated_grid(lens, n, field, dtype=lens.dtype)
+            o = np.asarray(rays.origins, np.float64)
+            d = np.asarray(rays.directions, np.float64)
+            fn = functools.partial(optiland_trace, prescription, o, d, op, record=False)
+            first, runs, (_, _, ok) = _timed(fn, cfg["optiland_repeats"])
+            valid = float(np.mean(ok))
+            rows.append(_row(name, nsurf, n, "optiland", "float64", "forward", first, runs, valid))
+            log(_line(rows[-1]))
+    for r in rows:  # Optiland's median over jaxbokeh's, same lens, size, forward
+        peers = [q for q in rows if q["engine"] == "optiland" and q["lens"] == r["lens"]]
+        peers = [q for q in peers if q["rays"] == r["rays"]]
+        if r["engine"] == "jaxbokeh" and r["mode"] == "forward" and peers:
+            r["vs_optiland"] = peers[0]["median_s"] / r["median_s"]
+    meta = dict(
+        date_utc=datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+        jax=jax.__version__, jaxbokeh=jb.__version__, numpy=np.__version__,
+        optiland=opt_version, python=platform.python_version(), machine=platform.machine(),
+        cpu_count=os.cpu_count(), devices=[str(x) for x in jax.devices()], x64=x64,
+        platform=jax.devices()[0].platform, xla_flags=os.environ.get("XLA_FLAGS", ""),
+        solver=repr(DEFAULT_SOLVER),
+    )  # fmt: skip
+    return dict(meta=meta, config=cfg, rows=rows)
+
+
+def _line(r):
+    vs = f"{r['vs_optiland']:7.1f}x" if "vs_optiland" in r else ""
+    return (
+        f"{r['lens'][:36]:36s} {r['surfaces']:3d} {r['rays']:8d} {r['engine']:8s} {r['dtype']:7s} "
+        f"{r['mode']:14s} {r['compile_s']:7.2f} {r['median_s']:8.4f} "
+        f"{r['rays_surfaces_per_s'] / 1e6:9.2f} {r['valid_fraction']:6.1%} {vs}"
+    )
+
+
+def markdown(result: dict) -> str:
+    m = result["meta"]
+    head = (
+        f"# jaxbokeh trace throughput\n\n{m['date_utc']}; jax {m['jax']}, devices "
+        f"{len(m['devices'])} x {m['platform']} "
+        f"({m['cpu_count']} CPU cores, {m['machine']}), Optiland {m['optiland']}. "
+        "Rate: rays x surfaces / median time after compilation (M/s); compile: first call "
+        "minus median; vs Optiland: Optiland's median / jaxbokeh's (forward, same rays).\n\n"
+        "| lens | S | rays | engine | dtype | mode | compile s | median s | M ray-surf/s "
+        "| valid | vs Optiland |\n|---|---:|---:|---|---|---|---:|---:|---:|---:|---:|\n"
+    )
+    body = [
+        f"| {r['lens']} | {r['surfaces']} | {r['rays']} | {r['engine']} | {r['dtype']} | "
+        f"{r['mode']} | {r['compile_s']:.2f} | {r['median_s']:.4f} | "
+        f"{r['rays_surfaces_per_s'] / 1e6:.2f} | {r['valid_fraction']:.1%} | "
+        + (f"{r['vs_optiland']:.1f}x |" if "vs_optiland" in r else " |")
+        for r in result["rows"]
+    ]
+    return head + "\n".join(body) + "\n"
+
+
+def write_outputs(result: dict, json_path, md_path) -> None:
+    for path, text in ((json_path, json.dumps(result, indent=1)), (md_path, markdown(result))):
+        path = pathlib.Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--config", default=str(DEFAULT_CONFIG))
+    ap.add_argument("--quick", action="store_true", help="2 lenses, 64^2 rays: a smoke test")
+    ap.add_argument("--out", help="directory for the JSON/MD (default: the config's paths)")
+    args = ap.parse_args(argv)
+    cfg = load_config(args.config, args.quick)
+    import jaxbokeh as jb
+
+    devices = jb.use_cpu_cores(cfg["cpu_devices"] or None) if cfg["cpu_devices"] != 1 else 1
+    import jax
+
+    if "float64" in cfg["dtypes"] or cfg["optiland"]:
+        jax.config.update("jax_enable_x64", True)
+    print(f"{devices} host device(s); lens, S, rays, engine, dtype, mode, compile s, median s, "
+          "M ray-surf/s, valid, vs Optiland")  # fmt: skip
+    result = run_benchmark(cfg)
+    print(markdown(result))
+    if args.out or not args.quick:
+        out = pathlib.Path(args.out) if args.out else None
+        js = out / "bench_trace.json" if out else ROOT / cfg["out_json"]
+        md = out / "bench_trace.md" if out else ROOT / cfg["out_md"]
+        write_outputs(result, js, md)
+        print(f"wrote {js} and {md}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
