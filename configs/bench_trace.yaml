@@ -24,5 +24,6 @@ cpu_devices: 0              # host devices for the tracer's sharding; 0 = every 
 optiland: true              # also time Optiland's NumPy trace (float64), when installed
 optiland_sizes: [512]
 optiland_repeats: 3
+optiland_tol: 1.0e-9         # Optiland's aspheric Newton tolerance on |z - sag| (mm)
 out_json: figures/bench_trace.json
 out_md: figures/bench_trace.md

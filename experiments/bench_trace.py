@@ -11,8 +11,15 @@ still traced and counted) at a moderate field angle, traced
 rate = rays * surfaces / median wall time of `repeats` calls after the first; `compile_s`
 is the first call minus that median. When Optiland is importable in the same Python, the
 same lens (nd-only media) and the same float64 rays go through its NumPy trace
-(`record=False`), and jaxbokeh's forward rows at that size get `vs_optiland` = Optiland's
-median / jaxbokeh's median.
+(`record=False`, aspheric Newton tolerance `optiland_tol` on |z - sag|, default 1e-9 mm
+like jaxbokeh's float64 tolerance), and jaxbokeh's forward rows at that size get
+`vs_optiland` = Optiland's median / jaxbokeh's median.
+
+Optiland keeps tracing the rays it has vignetted (at zero intensity); on the aspheres after
+the first aperture they never converge, so each costs Optiland its full `max_iter` (100)
+Newton steps, which dominates its time on aspheric lenses. An `optiland-valid` row
+therefore also times Optiland on only the rays that survive, and `vs_optiland_valid` is
+jaxbokeh's rate over that row's rate (rays x surfaces per second, both).
 
     python experiments/bench_trace.py [--config configs/bench_trace.yaml] [--quick] [--out DIR]
 
@@ -41,7 +48,7 @@ DEFAULT_CONFIG = ROOT / "configs" / "bench_trace.yaml"
 DEFAULTS = dict(
     lenses="all", field_deg=10.0, field_overrides={}, sizes=[512, 1024], dtypes=["float32"],
     sizes_float64=None, modes=["forward", "value_and_grad"], repeats=5, cpu_devices=0,
-    optiland=True, optiland_sizes=[512], optiland_repeats=3,
+    optiland=True, optiland_sizes=[512], optiland_repeats=3, optiland_tol=1e-9,
     out_json="figures/bench_trace.json", out_md="figures/bench_trace.md",
 )  # fmt: skip
 QUICK = dict(
@@ -100,12 +107,12 @@ def _optiland_peer():
     return importlib.metadata.version("optiland"), (optiland_lens, optiland_trace)
 
 
-def _row(name, nsurf, n, engine, dtype, mode, first, runs, valid):
+def _row(name, nsurf, nrays, engine, dtype, mode, first, runs, valid):
     med = statistics.median(runs)
     return dict(
-        lens=name, surfaces=nsurf, rays=n * n, engine=engine, dtype=dtype, mode=mode,
+        lens=name, surfaces=nsurf, rays=nrays, engine=engine, dtype=dtype, mode=mode,
         first_call_s=first, compile_s=max(first - med, 0.0), median_s=med, runs_s=runs,
-        rays_surfaces_per_s=n * n * nsurf / med, valid_fraction=valid,
+        rays_surfaces_per_s=nrays * nsurf / med, valid_fraction=valid,
     )  # fmt: skip
 
 
@@ -145,7 +152,7 @@ def run_benchmark(cfg: dict, log=print) -> dict:
                     first, runs, out = _timed(functools.partial(fn, lens, rays), cfg["repeats"])
                     if mode == "forward":  # the first call compiled it: nothing traced before
                         valid = float(jnp.mean(out.status == 0))
-                    new.append(_row(name, nsurf, n, "jaxbokeh", dtype, mode, first, runs, None))
+                    new.append(_row(name, nsurf, n * n, "jaxbokeh", dtype, mode, first, runs, None))
                 if valid is None:
                     valid = float(jnp.mean(jb.trace(lens, rays).status == 0))
                 for r in new:
@@ -155,7 +162,7 @@ def run_benchmark(cfg: dict, log=print) -> dict:
         if peer is None:
             continue
         optiland_lens, optiland_trace = peer
-        op = optiland_lens(prescription)
+        op = optiland_lens(prescription, tol=float(cfg["optiland_tol"]))
         lens = jb.load_lens(path, jnp.float64 if x64 else jnp.float32)
         for n in cfg["optiland_sizes"]:
             rays = jb.collimated_grid(lens, n, field, dtype=lens.dtype)
@@ -164,13 +171,26 @@ def run_benchmark(cfg: dict, log=print) -> dict:
             fn = functools.partial(optiland_trace, prescription, o, d, op, record=False)
             first, runs, (_, _, ok) = _timed(fn, cfg["optiland_repeats"])
             valid = float(np.mean(ok))
-            rows.append(_row(name, nsurf, n, "optiland", "float64", "forward", first, runs, valid))
+            row = _row(name, nsurf, n * n, "optiland", "float64", "forward", first, runs, valid)
+            rows.append(row)
             log(_line(rows[-1]))
-    for r in rows:  # Optiland's median over jaxbokeh's, same lens, size, forward
-        peers = [q for q in rows if q["engine"] == "optiland" and q["lens"] == r["lens"]]
-        peers = [q for q in peers if q["rays"] == r["rays"]]
-        if r["engine"] == "jaxbokeh" and r["mode"] == "forward" and peers:
-            r["vs_optiland"] = peers[0]["median_s"] / r["median_s"]
+            # the same minus the rays it lost (see the module docstring)
+            if not ok.any():
+                continue
+            fn = functools.partial(optiland_trace, prescription, o[ok], d[ok], op, record=False)
+            first, runs, _ = _timed(fn, cfg["optiland_repeats"])
+            rows.append(_row(name, nsurf, int(ok.sum()), "optiland-valid", "float64", "forward",
+                             first, runs, 1.0))  # fmt: skip
+            log(_line(rows[-1]))
+    for r in rows:  # forward, same lens and grid: Optiland's time / jaxbokeh's
+        if r["engine"] != "jaxbokeh" or r["mode"] != "forward":
+            continue
+        same = [q for q in rows if q["lens"] == r["lens"] and q["engine"].startswith("optiland")]
+        full = [q for q in same if q["engine"] == "optiland" and q["rays"] == r["rays"]]
+        if full:
+            r["vs_optiland"] = full[0]["median_s"] / r["median_s"]
+            i = same.index(full[0])  # its surviving-rays row follows it: ratio of rates
+            r["vs_optiland_valid"] = r["rays_surfaces_per_s"] / same[i + 1]["rays_surfaces_per_s"]
     meta = dict(
         date_utc=datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         jax=jax.__version__, jaxbokeh=jb.__version__, numpy=np.__version__,
@@ -184,6 +204,7 @@ def run_benchmark(cfg: dict, log=print) -> dict:
 
 def _line(r):
     vs = f"{r['vs_optiland']:7.1f}x" if "vs_optiland" in r else ""
+    vs += f" {r['vs_optiland_valid']:7.1f}x" if "vs_optiland_valid" in r else ""
     return (
         f"{r['lens'][:36]:36s} {r['surfaces']:3d} {r['rays']:8d} {r['engine']:8s} {r['dtype']:7s} "
         f"{r['mode']:14s} {r['compile_s']:7.2f} {r['median_s']:8.4f} "
@@ -198,15 +219,20 @@ def markdown(result: dict) -> str:
         f"{len(m['devices'])} x {m['platform']} "
         f"({m['cpu_count']} CPU cores, {m['machine']}), Optiland {m['optiland']}. "
         "Rate: rays x surfaces / median time after compilation (M/s); compile: first call "
-        "minus median; vs Optiland: Optiland's median / jaxbokeh's (forward, same rays).\n\n"
+        "minus median; vs Optiland: Optiland's median / jaxbokeh's (forward, same rays); "
+        "vs surviving: jaxbokeh's rate / the rate of Optiland traced on only the rays that "
+        "survive (`optiland-valid`: Optiland keeps tracing vignetted rays, which never "
+        "converge on later aspheres and cost it 100 Newton steps each).\n\n"
         "| lens | S | rays | engine | dtype | mode | compile s | median s | M ray-surf/s "
-        "| valid | vs Optiland |\n|---|---:|---:|---|---|---|---:|---:|---:|---:|---:|\n"
+        "| valid | vs Optiland | vs surviving |\n"
+        "|---|---:|---:|---|---|---|---:|---:|---:|---:|---:|---:|\n"
     )
     body = [
         f"| {r['lens']} | {r['surfaces']} | {r['rays']} | {r['engine']} | {r['dtype']} | "
         f"{r['mode']} | {r['compile_s']:.2f} | {r['median_s']:.4f} | "
         f"{r['rays_surfaces_per_s'] / 1e6:.2f} | {r['valid_fraction']:.1%} | "
         + (f"{r['vs_optiland']:.1f}x |" if "vs_optiland" in r else " |")
+        + (f" {r['vs_optiland_valid']:.1f}x |" if "vs_optiland_valid" in r else " |")
         for r in result["rows"]
     ]
     return head + "\n".join(body) + "\n"
@@ -234,7 +260,7 @@ def main(argv=None) -> int:
     if "float64" in cfg["dtypes"] or cfg["optiland"]:
         jax.config.update("jax_enable_x64", True)
     print(f"{devices} host device(s); lens, S, rays, engine, dtype, mode, compile s, median s, "
-          "M ray-surf/s, valid, vs Optiland")  # fmt: skip
+          "M ray-surf/s, valid, vs Optiland, vs surviving")  # fmt: skip
     result = run_benchmark(cfg)
     print(markdown(result))
     if args.out or not args.quick:

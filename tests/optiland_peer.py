@@ -16,8 +16,13 @@ import numpy as np
 __all__ = ["optiland_lens", "optiland_trace"]
 
 
-def optiland_lens(p):
-    """An Optiland `Optic` from a Prescription's numbers, nd-only (IdealMaterial) media."""
+def optiland_lens(p, tol=1e-12, max_iter=100):
+    """An Optiland `Optic` from a Prescription's numbers, nd-only (IdealMaterial) media.
+
+    `tol` bounds the residual |z - sag| (mm) of Optiland's aspheric Newton iterations; rays
+    that never converge (in practice: rays already vignetted, which Optiland keeps tracing
+    at zero intensity) run all `max_iter` iterations.
+    """
     from optiland.materials import IdealMaterial
     from optiland.optic import Optic
     from optiland.physical_apertures import RadialAperture
@@ -38,7 +43,7 @@ def optiland_lens(p):
         if s.is_aspheric:
             assert all(k % 2 == 0 for k in s.aspheric), "odd terms: use odd_asphere"
             coeffs = [s.aspheric.get(2 * j, 0.0) for j in range(1, max(s.aspheric) // 2 + 1)]
-            kw.update(surface_type="even_asphere", coefficients=coeffs, tol=1e-13, max_iter=100)
+            kw.update(surface_type="even_asphere", coefficients=coeffs, tol=tol, max_iter=max_iter)
         op.surfaces.add(**kw)
     op.surfaces.add(index=len(p.surfaces) + 1)  # image plane
     return op
