@@ -113,7 +113,10 @@ def _cmd_trace(args) -> int:
         rays = Rays(o, d, args.wavelength_nm, dtype=dtype)
     else:
         rays = collimated_grid(lens, args.grid, args.field_deg, args.wavelength_nm, dtype=dtype)
-    solver = FalsePosition(iterations=args.iterations, illinois=args.illinois)
+    solver = None  # the tracer's per-dtype default
+    if args.iterations is not None or args.illinois:
+        iterations = args.iterations if args.iterations is not None else (4 if args.x64 else 2)
+        solver = FalsePosition(iterations=iterations, illinois=args.illinois)
     t0 = time.perf_counter()
     res = trace(lens, rays, solver)
     res.positions.block_until_ready()
@@ -167,7 +170,10 @@ def _parser() -> argparse.ArgumentParser:
         "--focus", action="store_true", help="move the image plane to the paraxial focus"
     )
     tr.add_argument(
-        "--iterations", type=int, default=3, help="false-position iterations per asphere"
+        "--iterations",
+        type=int,
+        default=None,
+        help="false-position evaluations per asphere (default 2 in float32, 4 with --x64)",
     )
     tr.add_argument(
         "--illinois", action="store_true", help="use the Illinois false-position variant"

@@ -84,15 +84,20 @@ def _case(name):
     return p, o, d, ref, jax.tree_util.tree_map(np.asarray, res)
 
 
-def _check_valid_sets(p, ref, valid_other, fail_surface_other):
+def _check_valid_sets(p, ref, res):
     """Rays alive in one tracer only must be within EDGE_TOL of the failing aperture edge."""
     first_lost = ref.reached.sum(0)  # reference: index of the surface where a ray was lost
-    for ray in np.nonzero(valid_other != ref.valid)[0]:
-        j = int(fail_surface_other[ray] if ref.valid[ray] else first_lost[ray] - 1)
+    bad = np.nonzero((res.status == 0) != ref.valid)[0]
+    for ray in bad:
+        j = int(res.surface[ray] if ref.valid[ray] else first_lost[ray] - 1)
         assert 0 <= j < len(p.surfaces), f"ray {ray}: lost at the image plane by one tracer only"
         r = math.hypot(*ref.hits[j, ray, :2])
         gap = abs(r - p.surfaces[j].semi_diameter)
-        assert gap <= EDGE_TOL, f"ray {ray} differs at surface {j}, {gap:.3g} mm from the edge"
+        assert gap <= EDGE_TOL, (
+            f"{len(bad)} rays survive in one tracer only, e.g. ray {ray} at surface {j}, "
+            f"{gap:.3g} mm from the edge (jaxbokeh status "
+            f"{jb.status.NAMES[int(res.status[ray])]!r}, reference valid: {ref.valid[ray]})"
+        )
 
 
 @pytest.mark.parametrize("name", sorted(FIELD_DEG))
@@ -104,7 +109,7 @@ def test_float64_matches_reference(name):
     both = valid & ref.valid
     for half in (slice(0, GRID * GRID), slice(GRID * GRID, None)):  # each field passes light
         assert both[half].mean() > 0.25, f"only {both[half].mean():.0%} of the rays survive"
-    _check_valid_sets(p, ref, valid, res.surface)
+    _check_valid_sets(p, ref, res)
     err_hit = np.abs(res.path[:, both] - ref.hits[:, both]).max()
     err_img = np.abs(res.positions[both] - ref.positions[both]).max()
     print(
@@ -126,7 +131,10 @@ def _ulp32(x):
 def test_float32_asphere_hit_accuracy(name):
     p, _, _, ref, _ = _case(name)
     lens = jb.load_lens(LENS_DIR / f"{name}.yaml", jnp.float32)
-    hit = jax.jit(lambda o, d, surf: asphere_hit(o, d, surf, DEFAULT_SOLVER, 1e-4))
+    solver32 = DEFAULT_SOLVER  # a solver, or (newer tracers) one per dtype
+    if isinstance(solver32, dict):
+        solver32 = solver32[jnp.dtype(jnp.float32)]
+    hit = jax.jit(lambda o, d, surf: asphere_hit(o, d, surf, solver32, 1e-4))
     for i, s in enumerate(p.surfaces):
         if not s.is_aspheric:
             continue

@@ -4,13 +4,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from _lenses import make_lens, surface
 from hypothesis import given, strategies as st
 
 import jaxbokeh as jb
 from jaxbokeh.surfaces import sag, sag_and_slope, sag_parts_numpy, surface_normal
 from jaxbokeh.trace import status
-
-from _lenses import make_lens, surface
 
 KINDS = {  # (c, k, even r^2.., odd r^1..), semi-diameter
     "plane": ((0.0, 0.0, [], []), 10.0),

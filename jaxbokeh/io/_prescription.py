@@ -180,7 +180,9 @@ def parse_prescription(data: Any, source: str = "<mapping>") -> Prescription:
             allowed = ", ".join(sorted(_TOP_KEYS))
             problems.append(f"{key}: unknown top-level key (allowed: {allowed})")
     if "units" in data and data["units"] != "mm":
-        problems.append(f"units: lengths must be in mm (convert the file), got {_show(data['units'])}")
+        problems.append(
+            f"units: lengths must be in mm (convert the file), got {_show(data['units'])}"
+        )
     object_index = _number(data, "object_index", "object_index", problems, default=1.0)
     if object_index is not None and object_index < 1.0:
         problems.append(f"object_index: refractive index must be >= 1, got {object_index!r}")

@@ -42,8 +42,8 @@ class AbstractBracketSolver(eqx.Module):
 class FalsePosition(AbstractBracketSolver):
     """Regula falsi with a fixed iteration count (optionally the Illinois modification).
 
-    The returned estimate is the secant point of the final bracket, so `iterations = 0`
-    is one secant step between the proxy hits.
+    Returns the last point where f was evaluated (the tracer's Newton step at that point
+    then reuses the evaluation), or the secant point of the bracket if `iterations = 0`.
     """
 
     iterations: int = eqx.field(static=True, default=3)
@@ -51,6 +51,7 @@ class FalsePosition(AbstractBracketSolver):
 
     def solve(self, fn, a, b, fa, fb):
         side = jnp.zeros(jnp.shape(fa), jnp.int8)
+        c = _secant_point(a, b, fa, fb)
         for _ in range(self.iterations):
             c = _secant_point(a, b, fa, fb)
             fc = fn(c)
@@ -61,11 +62,14 @@ class FalsePosition(AbstractBracketSolver):
                 side = jnp.where(left, 1, -1).astype(jnp.int8)
             a, fa = jnp.where(left, c, a), jnp.where(left, fc, fa)
             b, fb = jnp.where(left, b, c), jnp.where(left, fb, fc)
-        return _secant_point(a, b, fa, fb)
+        return c
 
 
 class Bisection(AbstractBracketSolver):
-    """Bisection with a fixed iteration count: halves the bracket each step."""
+    """Bisection with a fixed iteration count: halves the bracket each step.
+
+    Returns the secant point of the final bracket (one more evaluation for the tracer).
+    """
 
     iterations: int = eqx.field(static=True, default=20)
 

@@ -28,7 +28,14 @@ from jaxbokeh.trace._rays import Rays, TraceResult
 
 __all__ = ["trace", "DEFAULT_SOLVER"]
 
-DEFAULT_SOLVER = FalsePosition(iterations=3)
+# Measured on every shipped asphere, fields 0-30 deg (the Newton step reuses the last
+# evaluation): float32 converges everywhere with 2 evaluations (final step < 1e-4 mm);
+# float64 reaches 1e-14 mm with every ray converged (step < 1e-9 mm) with 4, while 3
+# leaves up to 2/3 of the rays on the steep first asphere of the Nikon Z 14-30 at 30 deg.
+DEFAULT_SOLVER = {
+    jnp.dtype(jnp.float32): FalsePosition(2),
+    jnp.dtype(jnp.float64): FalsePosition(4),
+}
 
 
 def _refract(d, nrm, mu):
@@ -160,7 +167,7 @@ def _trace_chunk(lens, origins, d, lam, status, solver, tolerance, record_path):
 def trace(
     lens: LensSystem,
     rays: Rays,
-    solver: AbstractBracketSolver = DEFAULT_SOLVER,
+    solver: AbstractBracketSolver | None = None,
     *,
     record_path: bool = False,
     tolerance: float | None = None,
@@ -172,7 +179,8 @@ def trace(
         lens: the lens (cast to the rays' dtype).
         rays: origins in mm in the lens frame (z = 0 at the first vertex, before it), any
             non-zero directions, wavelengths in nm.
-        solver: fixed-iteration bracketing solver for aspheric surfaces.
+        solver: fixed-iteration bracketing solver for aspheric surfaces; default
+            `FalsePosition(2)` in float32 and `FalsePosition(4)` in float64.
         record_path: also return the hit point on every surface.
         tolerance: largest final Newton step (mm) of a converged aspheric hit; default
             1e-4 mm in float32 and 1e-9 mm in float64.
@@ -185,6 +193,8 @@ def trace(
     """
     dtype = rays.origins.dtype
     lens = lens.astype(dtype)
+    if solver is None:
+        solver = DEFAULT_SOLVER[jnp.dtype(dtype)]
     if tolerance is None:
         tolerance = 1e-9 if dtype == jnp.float64 else 1e-4
     d, nonzero = _normalized(rays.directions)
