@@ -127,6 +127,7 @@ def run_benchmark(cfg: dict, log=print) -> dict:
     from jaxbokeh.trace import DEFAULT_SOLVER
 
     x64 = bool(jax.config.jax_enable_x64)
+    load_start = list(os.getloadavg())  # other work on the host skews the timings
     if "float64" in cfg["dtypes"] and not x64:
         raise RuntimeError("float64 requested but jax_enable_x64 is off")
     opt_version, peer = _optiland_peer() if cfg["optiland"] else (None, None)
@@ -197,7 +198,8 @@ def run_benchmark(cfg: dict, log=print) -> dict:
         optiland=opt_version, python=platform.python_version(), machine=platform.machine(),
         cpu_count=os.cpu_count(), devices=[str(x) for x in jax.devices()], x64=x64,
         platform=jax.devices()[0].platform, xla_flags=os.environ.get("XLA_FLAGS", ""),
-        solver=repr(DEFAULT_SOLVER),
+        solver=repr(DEFAULT_SOLVER), load_avg_start=load_start,
+        load_avg_end=list(os.getloadavg()),
     )  # fmt: skip
     return dict(meta=meta, config=cfg, rows=rows)
 
@@ -217,7 +219,9 @@ def markdown(result: dict) -> str:
     head = (
         f"# jaxbokeh trace throughput\n\n{m['date_utc']}; jax {m['jax']}, devices "
         f"{len(m['devices'])} x {m['platform']} "
-        f"({m['cpu_count']} CPU cores, {m['machine']}), Optiland {m['optiland']}. "
+        f"({m['cpu_count']} CPU cores, {m['machine']}, load average {m['load_avg_start'][0]:.1f}"
+        f" at start, {m['load_avg_end'][0]:.1f} at end), Optiland {m['optiland']}; solver "
+        f"{m['solver']}. "
         "Rate: rays x surfaces / median time after compilation (M/s); compile: first call "
         "minus median; vs Optiland: Optiland's median / jaxbokeh's (forward, same rays); "
         "vs surviving: jaxbokeh's rate / the rate of Optiland traced on only the rays that "
