@@ -64,8 +64,9 @@ def _hit(o, d, surf, solver, tol):
 
 
 def _step(solver, tol, record, carry, surf):
-    x, y, z, dx, dy, dz, n1, opl, status, where_failed, index = carry
-    c, k, even, odd, pc, plo, phi, asph, sd, t_prev, nd, disp, vertex = surf
+    # fail = status + 8 (surface + 1) of the first failure, 0 while the ray is alive
+    x, y, z, dx, dy, dz, opl, fail, (index, w) = carry
+    c, k, even, odd, pc, plo, phi, asph, sd, t_prev, nd, disp, nd0, disp0, vertex = surf
     z = z - t_prev
     o, d = (x, y, z), (dx, dy, dz)
     t, g, code = _hit(o, d, (c, k, even, odd, pc, plo, phi, asph), solver, tol)
@@ -76,10 +77,11 @@ def _step(solver, tol, record, carry, surf):
     code = jnp.where((code == st.OK) & (t < -1e-6), st.MISSED, code)
     inv = jax.lax.rsqrt(1 + g * g * r2)
     nrm = (-g * hx * inv, -g * hy * inv, inv)
-    n2 = nd + disp * index[1]  # Cauchy: n = n_d + B (1/lambda^2 - 1/lambda_d^2)
+    n1 = nd0 + disp0 * w  # Cauchy: n = n_d + B (1/lambda^2 - 1/lambda_d^2)
+    n2 = nd + disp * w
     dnew, tir = _refract(d, nrm, n1 / n2)
     code = jnp.where((code == st.OK) & tir, st.TIR, code)
-    alive = (status == st.OK) & (code == st.OK)
+    alive = (fail == 0) & (code == st.OK)
     keep = lambda new, old: jnp.where(alive, new, old)  # noqa: E731
     out = (
         keep(hx, x),
@@ -88,11 +90,9 @@ def _step(solver, tol, record, carry, surf):
         keep(dnew[0], dx),
         keep(dnew[1], dy),
         keep(dnew[2], dz),
-        keep(n2, n1),
-        keep(opl + n1 * t, opl),
-        jnp.where((status == st.OK) & (code != st.OK), code, status),
-        jnp.where((status == st.OK) & (code != st.OK), index[0], where_failed),
-        (index[0] + 1, index[1]),
+        opl + jnp.where(alive, n1 * t, 0),
+        jnp.where((fail == 0) & (code != st.OK), code + 8 * (index + 1), fail),
+        (index + 1, w),
     )
     rec = jnp.stack([out[0], out[1], out[2] + vertex], -1) if record else None
     return out, rec
@@ -114,7 +114,6 @@ def _trace_chunk(lens, origins, d, lam, status, solver, tolerance, record_path):
     dtype = origins.dtype
     w = (1e3 / lam) ** 2 - (1e3 / D_LINE_NM) ** 2  # 1/um^2 relative to the d-line
     nrays = origins.shape[0]
-    n0 = jnp.broadcast_to(lens.object_index, (nrays,))
     carry = (
         origins[:, 0],
         origins[:, 1],
@@ -122,42 +121,34 @@ def _trace_chunk(lens, origins, d, lam, status, solver, tolerance, record_path):
         d[:, 0],
         d[:, 1],
         d[:, 2],
-        n0,
         jnp.zeros((nrays,), dtype),
         status,
-        jnp.full((nrays,), -1, jnp.int32),
         (jnp.int32(0), w),
     )
-    t_prev = jnp.concatenate([jnp.zeros((1,), dtype), lens.thickness[:-1]])
+    zero = jnp.zeros((1,), dtype)
+    t_prev = jnp.concatenate([zero, lens.thickness[:-1]])
+    nd0 = jnp.concatenate([lens.object_index[None], lens.nd[:-1]])  # medium before each surface
+    disp0 = jnp.concatenate([zero, lens.dispersion[:-1]])
     xs = (
-        lens.curvature,
-        lens.conic,
-        lens.even,
-        lens.odd,
-        lens.proxy_curvature,
-        lens.proxy_lo,
-        lens.proxy_hi,
-        lens.aspheric,
-        lens.semi_diameter,
-        t_prev,
-        lens.nd,
-        lens.dispersion,
-        lens.vertices,
-    )
+        lens.curvature, lens.conic, lens.even, lens.odd, lens.proxy_curvature, lens.proxy_lo,
+        lens.proxy_hi, lens.aspheric, lens.semi_diameter, t_prev, lens.nd, lens.dispersion,
+        nd0, disp0, lens.vertices,
+    )  # fmt: skip
     step = jax.checkpoint(lambda cr, s: _step(solver, tolerance, record_path, cr, s))
     carry, path = jax.lax.scan(step, carry, xs)
-    x, y, z, dx, dy, dz, n1, opl, status, where_failed, _ = carry
+    x, y, z, dx, dy, dz, opl, fail, _ = carry
+    n_last = lens.nd[-1] + lens.dispersion[-1] * w
     # to the image plane (flat, unvignetted)
     z = z - lens.thickness[-1]
     ok = dz > 0
     t = jnp.where(ok, -z / jnp.where(ok, dz, 1), 0)
-    alive = (status == st.OK) & ok
-    status = jnp.where((status == st.OK) & ~ok, st.MISSED, status)
-    failed_here = (where_failed < 0) & (status != st.OK)
-    where_failed = jnp.where(failed_here, lens.num_surfaces, where_failed)
+    alive = (fail == 0) & ok
+    fail = jnp.where((fail == 0) & ~ok, st.MISSED + 8 * (lens.num_surfaces + 1), fail)
+    status = jnp.where(fail == 0, status, fail % 8)
+    where_failed = fail // 8 - 1
     x, y = jnp.where(alive, x + t * dx, x), jnp.where(alive, y + t * dy, y)
     z = jnp.where(alive, 0 * z, z)
-    opl = jnp.where(alive, opl + n1 * t, opl)
+    opl = jnp.where(alive, opl + n_last * t, opl)
     positions = jnp.stack([x, y, z + lens.image_z], -1)
     directions = jnp.stack([dx, dy, dz], -1)
     return positions, directions, status, where_failed, opl, path
