@@ -43,6 +43,7 @@ def _lens_summary(path: str, x64: bool, wavelength_nm: float) -> dict:
         "surfaces": lens.num_surfaces,
         "aspheric_surfaces": [int(i) for i in np.nonzero(asph)[0]],
         "stop_surface": lens.stop,
+        "surface_ids": list(lens.labels),
         "wavelength_nm": wavelength_nm,
         "efl": float(px.efl),
         "bfl": float(px.bfl),
@@ -64,8 +65,8 @@ def _cmd_info(args) -> int:
         return 0
     print(f"{s['name']}  ({s['file']})")
     print(
-        f"  surfaces {s['surfaces']}, stop at {s['stop_surface']}, "
-        f"aspheric {s['aspheric_surfaces']}"
+        f"  surfaces {s['surfaces']}, stop at surfaces[{s['stop_surface']}], "
+        f"aspheric surfaces{s['aspheric_surfaces']} (0-based indices)"
     )
     print(
         f"  at {s['wavelength_nm']} nm:  EFL {s['efl']:.4f} mm   BFL {s['bfl']:.4f} mm   "
@@ -73,8 +74,17 @@ def _cmd_info(args) -> int:
     )
     print(f"  entrance pupil: diameter {s['epd']:.4f} mm at z = {s['entrance_pupil_z']:.4f} mm")
     print(f"  total track {s['total_track']:.4f} mm, image distance {s['image_distance']:.4f} mm")
+    ref = s["reference"] if isinstance(s["reference"], dict) else {}
+    stated = []
+    if isinstance(ref.get("efl"), int | float):
+        stated.append(f"EFL {ref['efl']} mm")
+    if isinstance(ref.get("fno"), int | float):
+        stated.append(f"F/{ref['fno']}")
+    if stated:
+        print(f"  stated by the source: {', '.join(stated)}")
     for i, w in s["proxy_bracket_width_mm"].items():
-        print(f"  surface {i}: proxy bracket width {w:.4g} mm")
+        label = s["surface_ids"][int(i)]
+        print(f"  surfaces[{i}] (id {label!r}): asphere, proxy bracket width {w:.4g} mm")
     for n in s["load_notes"]:
         print(f"  note: {n}")
     return 0
@@ -92,6 +102,9 @@ def _cmd_trace(args) -> int:
         # np.savez would silently append '.npz' to any other name
         print(f"jaxbokeh trace: --out must name a .npz file, got {args.out!r}", file=sys.stderr)
         return 2
+    from jaxbokeh._parallel import use_cpu_cores
+
+    use_cpu_cores()  # one host device per core (no effect once JAX has started)
     import jax
 
     if args.x64:
@@ -142,6 +155,15 @@ def _cmd_trace(args) -> int:
         f"traced {rays.count} rays through {lens.num_surfaces} surfaces in {elapsed:.3f} s "
         f"(incl. compilation): {summary}; wrote {out}"
     )
+    ok = np.asarray(res.status) == 0
+    if ok.any():
+        xy = np.asarray(res.positions, np.float64)[ok, :2]
+        centroid = xy.mean(0)
+        rms = np.sqrt(np.mean(np.sum((xy - centroid) ** 2, 1)))
+        print(
+            f"  image plane z = {float(lens.image_z):.4f} mm: centroid ({centroid[0]:.5f}, "
+            f"{centroid[1]:.5f}) mm, RMS spot radius {rms * 1e3:.3f} um over {int(ok.sum())} rays"
+        )
     return 0
 
 

@@ -8,8 +8,10 @@ vignette by the semi-diameter, refract by the vector form of Snell's law
     d' = mu d + (sign(cos_i) sqrt(1 - mu^2 (1 - cos_i^2)) - mu cos_i) n,  mu = n1 / n2,
 
 and record a status. Failed rays are frozen where they failed and never produce NaN or
-inf, in values or gradients. Keeping coordinates local keeps z small, which is what makes
-float32 hits accurate to ~1e-7 mm relative to the sag.
+inf, in values or gradients. Keeping coordinates local keeps z small: float32 aspheric hits
+then sit within 1e-6 mm along the ray of the float64 root of the same ray, plus one float32
+ulp of the hit's largest coordinate (9.5e-7 mm at 8-16 mm from the axis), which is the
+float32 floor (tests/test_reference.py).
 """
 
 from __future__ import annotations
