@@ -187,7 +187,7 @@ def trace(
     dtype = rays.origins.dtype
     lens = lens.astype(dtype)
     if solver is None:
-        solver = DEFAULT_SOLVER[jnp.dtype(dtype)]
+        solver = DEFAULT_SOLVER.get(jnp.dtype(dtype), DEFAULT_SOLVER[jnp.dtype(jnp.float32)])
     if tolerance is None:
         tolerance = 1e-9 if dtype == jnp.float64 else 1e-4
     d, nonzero = _normalized(rays.directions)
