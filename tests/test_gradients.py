@@ -142,3 +142,21 @@ def test_float32_gradients_are_finite(lens_dir):
 
     g = eqx.filter_grad(loss)(lens)
     assert g.curvature.dtype == jnp.float32 and _all_finite(g)
+
+
+def test_implicit_gradient_equals_differentiating_through_the_iterations(patent):
+    """The implicit-function gradient and the gradient unrolled through the solver agree
+    (float64), while the implicit one never differentiates the loop."""
+    lens, _, _ = patent
+    rays = jb.collimated_grid(lens, 5, 8.0, dtype=jnp.float64)
+
+    def loss(lens, implicit):
+        res = jb.trace(lens, rays, implicit_gradient=implicit)
+        return jnp.sum(jnp.where(res.valid, res.positions[:, 0] + res.positions[:, 1], 0.0))
+
+    a = eqx.filter_grad(lambda l: loss(l, True))(lens)
+    b = eqx.filter_grad(lambda l: loss(l, False))(lens)
+    for name in ("curvature", "conic", "even", "thickness", "nd"):
+        np.testing.assert_allclose(
+            np.asarray(getattr(a, name)), np.asarray(getattr(b, name)), rtol=1e-8, atol=1e-10
+        )

@@ -64,19 +64,21 @@ def conic_normal_slope(o, d, t, c, k):
     return p, g
 
 
-def asphere_hit(o, d, surf, solver, tol):
+def asphere_hit(o, d, surf, solver, tol, implicit=True):
     """Hit distance t, g = (dz/dr)/r at the hit, and a status code, on an asphere.
 
     `surf` is (c, k, even, odd, proxy_c, proxy_lo, proxy_hi); `tol` (mm) bounds the final
-    Newton step for a converged ray.
+    Newton step for a converged ray. `implicit=False` differentiates through the solver's
+    iterations instead of stopping them (for benchmarks of the two gradient treatments).
     """
+    stop = jax.lax.stop_gradient if implicit else (lambda x: x)
     c, k, even, odd, pc, plo, phi = surf
     ox, oy, oz = o
     dx, dy, dz = d
     zero = jnp.zeros_like(pc)
     ta, fa_ok = quadric_hit((ox, oy, oz - plo), d, pc, zero)
     tb, fb_ok = quadric_hit((ox, oy, oz - phi), d, pc, zero)
-    ta, tb = jax.lax.stop_gradient((ta, tb))
+    ta, tb = stop((ta, tb))
     # restart the ray at the front proxy so that z and s stay small (float32 accuracy)
     px, py, pz = ox + ta * dx, oy + ta * dy, oz + ta * dz
 
@@ -86,12 +88,12 @@ def asphere_hit(o, d, surf, solver, tol):
         return pz + s * dz - z, dz - g * (x * dx + y * dy)
 
     args = (px, py, pz, dx, dy, dz, c, k, even, odd)
-    frozen = jax.lax.stop_gradient(args)
+    frozen = stop(args)
     fn = lambda s: f(s, *frozen)[0]  # noqa: E731
     width = tb - ta
     fa, fb = fn(jnp.zeros_like(width)), fn(width)
     bracketed = fa_ok & fb_ok & (fa <= 0) & (fb >= 0)
-    s0 = jax.lax.stop_gradient(solver.solve(fn, jnp.zeros_like(width), width, fa, fb))
+    s0 = stop(solver.solve(fn, jnp.zeros_like(width), width, fa, fb))
     val, der = f(s0, *args)
     step = _safe_div(val, der)
     inside = (s0 - step >= jnp.minimum(0, width)) & (s0 - step <= jnp.maximum(0, width))

@@ -51,7 +51,7 @@ def _refract(d, nrm, mu):
     return (mu * dx + a * nx, mu * dy + a * ny, mu * dz + a * nz), tir
 
 
-def _hit(o, d, surf, solver, tol):
+def _hit(o, d, surf, solver, tol, implicit):
     c, k, even, odd, pc, plo, phi, asph = surf
 
     def closed_form(_):
@@ -60,18 +60,18 @@ def _hit(o, d, surf, solver, tol):
         return t, g, jnp.where(found, st.OK, st.MISSED)
 
     def iterative(_):
-        return asphere_hit(o, d, (c, k, even, odd, pc, plo, phi), solver, tol)
+        return asphere_hit(o, d, (c, k, even, odd, pc, plo, phi), solver, tol, implicit)
 
     return jax.lax.cond(asph, iterative, closed_form, None)
 
 
-def _step(solver, tol, record, carry, surf):
+def _step(solver, tol, record, implicit, carry, surf):
     # fail = status + 8 (surface + 1) of the first failure, 0 while the ray is alive
     x, y, z, dx, dy, dz, opl, fail, (index, w) = carry
     c, k, even, odd, pc, plo, phi, asph, sd, t_prev, nd, disp, nd0, disp0, vertex = surf
     z = z - t_prev
     o, d = (x, y, z), (dx, dy, dz)
-    t, g, code = _hit(o, d, (c, k, even, odd, pc, plo, phi, asph), solver, tol)
+    t, g, code = _hit(o, d, (c, k, even, odd, pc, plo, phi, asph), solver, tol, implicit)
     hx, hy, hz = x + t * dx, y + t * dy, z + t * dz
     r2 = hx * hx + hy * hy
     outside = r2 > sd * sd  # outside the clear aperture wins over a hit behind the ray
@@ -112,7 +112,7 @@ def _normalized(v):
     return v * jax.lax.rsqrt(jnp.where(ok, n2, 1))[:, None], ok
 
 
-def _trace_chunk(lens, origins, d, lam, status, solver, tolerance, record_path):
+def _trace_chunk(lens, origins, d, lam, status, solver, tolerance, record_path, options):
     dtype = origins.dtype
     w = (1e3 / lam) ** 2 - (1e3 / D_LINE_NM) ** 2  # 1/um^2 relative to the d-line
     nrays = origins.shape[0]
@@ -136,8 +136,11 @@ def _trace_chunk(lens, origins, d, lam, status, solver, tolerance, record_path):
         lens.proxy_hi, lens.aspheric, lens.semi_diameter, t_prev, lens.nd, lens.dispersion,
         nd0, disp0, lens.vertices,
     )  # fmt: skip
-    step = jax.checkpoint(lambda cr, s: _step(solver, tolerance, record_path, cr, s))
-    carry, path = jax.lax.scan(step, carry, xs)
+    implicit, remat, unroll = options
+    step = lambda cr, s: _step(solver, tolerance, record_path, implicit, cr, s)  # noqa: E731
+    if remat:  # recompute the step in the backward pass instead of storing its residuals
+        step = jax.checkpoint(step)
+    carry, path = jax.lax.scan(step, carry, xs, unroll=unroll)
     x, y, z, dx, dy, dz, opl, fail, _ = carry
     n_last = lens.nd[-1] + lens.dispersion[-1] * w
     # to the image plane (flat, unvignetted)
@@ -165,6 +168,9 @@ def trace(
     record_path: bool = False,
     tolerance: float | None = None,
     chunk: int = 4096,
+    implicit_gradient: bool = True,
+    checkpoint: bool = True,
+    unroll: int | bool = 1,
 ) -> TraceResult:
     """Trace rays from object space through every surface to the image plane.
 
@@ -180,6 +186,11 @@ def trace(
         chunk: rays traced together through all surfaces (their state stays in cache);
             rays are padded to a multiple of it. With several devices (e.g. after
             `jaxbokeh.use_cpu_cores()`), the chunks are sharded across them.
+        implicit_gradient: differentiate aspheric hits by one Newton step at the root
+            (implicit-function theorem); False differentiates through the iterations.
+        checkpoint: rematerialise each surface step in the backward pass.
+        unroll: `lax.scan` unrolling over surfaces (True: fully unrolled, as a Python loop
+            would be; for benchmarks).
 
     Returns:
         `TraceResult` at the image plane, global frame, with a per-ray status.
@@ -199,7 +210,9 @@ def trace(
     args = tuple(_to_chunks(a, nchunks, chunk) for a in (rays.origins, d, rays.wavelength, status))
 
     def run(lens, args):
-        return jax.lax.map(lambda a: _trace_chunk(lens, *a, solver, tolerance, record_path), args)
+        options = (implicit_gradient, checkpoint, unroll)
+        fn = lambda a: _trace_chunk(lens, *a, solver, tolerance, record_path, options)  # noqa: E731
+        return jax.lax.map(fn, args)
 
     if ndev > 1:  # one shard of chunks per device (XLA:CPU runs a kernel on one core)
         mesh = Mesh(np.array(jax.local_devices()), ("rays",))
