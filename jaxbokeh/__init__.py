@@ -21,6 +21,7 @@ from jaxbokeh.lens import (
     focus_at_infinity,
     lens_from_prescription,
     paraxial,
+    rebuild_proxies,
 )
 from jaxbokeh.solvers import Bisection, FalsePosition
 from jaxbokeh.trace import Rays, TraceResult, collimated_grid, status, trace
@@ -46,6 +47,7 @@ __all__ = [
     "load_rays",
     "paraxial",
     "parse_prescription",
+    "rebuild_proxies",
     "status",
     "trace",
     "use_cpu_cores",

@@ -219,6 +219,10 @@ def test_missed_and_not_bracketed_are_statuses_not_nans():
     st_ = np.asarray(res.status)
     assert np.any(st_ == status.NOT_BRACKETED) and np.any(st_ == status.OK)
     assert np.all(np.isfinite(np.asarray(res.positions)))
+    # rebuilding the proxies from the edited numbers brackets every ray again
+    fresh = jb.rebuild_proxies(stale)
+    st_ = np.asarray(jb.trace(fresh, rays).status)
+    assert not np.any(st_ == status.NOT_BRACKETED) and np.sum(st_ == status.OK) > 50
 
 
 def test_cauchy_model_matches_nd_and_abbe_number():

@@ -1,6 +1,6 @@
 """Lens systems as pytrees, their construction from prescriptions, and paraxial data."""
 
-from jaxbokeh.lens._build import lens_from_prescription
+from jaxbokeh.lens._build import lens_from_prescription, rebuild_proxies
 from jaxbokeh.lens._paraxial import ParaxialData, focus_at_infinity, paraxial, paraxial_trace
 from jaxbokeh.lens._system import (
     C_LINE_NM,
@@ -21,4 +21,5 @@ __all__ = [
     "lens_from_prescription",
     "paraxial",
     "paraxial_trace",
+    "rebuild_proxies",
 ]

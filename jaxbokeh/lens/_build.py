@@ -14,7 +14,7 @@ from jaxbokeh.solvers._proxy import build_proxy
 if TYPE_CHECKING:  # a plain dataclass; the numerics never import the file layer
     from jaxbokeh.io._prescription import Prescription
 
-__all__ = ["lens_from_prescription"]
+__all__ = ["lens_from_prescription", "rebuild_proxies"]
 
 
 def _coefficient_arrays(surfaces):
@@ -67,3 +67,28 @@ def lens_from_prescription(p: Prescription, dtype=jnp.float32) -> LensSystem:
         name=p.name,
         labels=tuple(x.label or str(i + 1) for i, x in enumerate(s)),
     )
+
+
+def rebuild_proxies(lens: LensSystem) -> LensSystem:
+    """The lens with its aspheres' proxy surfaces rebuilt from its current numbers.
+
+    Proxies are made once, offline, in float64; after editing curvatures, conics,
+    coefficients or semi-diameters (e.g. between steps of a fit) rays may come back
+    `NOT_BRACKETED` until this is called. Host-side NumPy: call it outside `jit`.
+    """
+    import equinox as eqx
+
+    c, k = np.asarray(lens.curvature, np.float64), np.asarray(lens.conic, np.float64)
+    even, odd = np.asarray(lens.even, np.float64), np.asarray(lens.odd, np.float64)
+    sd = np.asarray(lens.semi_diameter, np.float64)
+    pc, plo, phi = (np.zeros(lens.num_surfaces) for _ in range(3))
+    flags = np.array([bool(np.any(even[i]) or np.any(odd[i])) for i in range(lens.num_surfaces)])
+    for i in np.nonzero(flags)[0]:
+        coeffs = {2 * (j + 1): a for j, a in enumerate(even[i]) if a}
+        coeffs |= {2 * j + 1: a for j, a in enumerate(odd[i]) if a}
+        q = build_proxy(c[i], k[i], coeffs, sd[i])
+        pc[i], plo[i], phi[i] = q.curvature, q.lo, q.hi
+    dt = lens.dtype
+    new = (jnp.asarray(pc, dt), jnp.asarray(plo, dt), jnp.asarray(phi, dt), jnp.asarray(flags))
+    where = lambda l: (l.proxy_curvature, l.proxy_lo, l.proxy_hi, l.aspheric)  # noqa: E731
+    return eqx.tree_at(where, lens, new)
