@@ -167,11 +167,31 @@ def _cmd_trace(args) -> int:
     return 0
 
 
+def _cmd_convert(args) -> int:
+    import yaml
+
+    from jaxbokeh.io import load_prescription, prescription_to_mapping
+
+    out = pathlib.Path(args.out)
+    if out.suffix.lower() not in (".yaml", ".yml"):
+        print(f"jaxbokeh convert: OUT must be a .yaml file, got {args.out!r}", file=sys.stderr)
+        return 2
+    pres = load_prescription(args.lens)
+    data = prescription_to_mapping(pres)
+    data["source"] = {"converted_from": str(args.lens)}
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(yaml.safe_dump(data, sort_keys=False, allow_unicode=True))
+    print(f"wrote {out} ({len(pres.surfaces)} surfaces)")
+    return 0
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="jaxbokeh", description=__doc__.split("\n")[0])
     sub = p.add_subparsers(dest="command", required=True)
     info = sub.add_parser("info", help="lens summary and paraxial first-order data")
-    info.add_argument("lens", nargs="?", default=str(DEFAULT_LENS), help="YAML lens file")
+    info.add_argument(
+        "lens", nargs="?", default=str(DEFAULT_LENS), help="lens file: YAML or Zemax .zmx"
+    )
     info.add_argument(
         "--json", action="store_true", help="print JSON (keys efl, bfl, fno, ... in mm)"
     )
@@ -179,7 +199,7 @@ def _parser() -> argparse.ArgumentParser:
     info.add_argument("--wavelength-nm", type=float, default=587.5618)
     info.set_defaults(func=_cmd_info)
     tr = sub.add_parser("trace", help="trace rays to the image plane and save them (.npz)")
-    tr.add_argument("lens", help="YAML lens file")
+    tr.add_argument("lens", help="lens file: YAML or Zemax .zmx")
     tr.add_argument("--rays", help=".npz (origins, directions) or .csv (x,y,z,dx,dy,dz) in mm")
     tr.add_argument(
         "--grid", type=int, help="N: an N x N collimated beam filling the entrance pupil"
@@ -201,6 +221,10 @@ def _parser() -> argparse.ArgumentParser:
         "--illinois", action="store_true", help="use the Illinois false-position variant"
     )
     tr.set_defaults(func=_cmd_trace)
+    cv = sub.add_parser("convert", help="write a lens (.zmx or .yaml) as our YAML data sheet")
+    cv.add_argument("lens", help="input lens: Zemax .zmx (UTF-16 or UTF-8) or YAML")
+    cv.add_argument("out", help="output .yaml")
+    cv.set_defaults(func=_cmd_convert)
     return p
 
 

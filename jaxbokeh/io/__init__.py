@@ -7,7 +7,9 @@ from jaxbokeh.io._prescription import (
     SurfaceSpec,
     load_prescription,
     parse_prescription,
+    prescription_to_mapping,
 )
+from jaxbokeh.io._zemax import ZemaxError, parse_zmx, read_zmx
 
 __all__ = [
     "Prescription",
@@ -18,4 +20,8 @@ __all__ = [
     "load_prescription",
     "load_rays",
     "parse_prescription",
+    "prescription_to_mapping",
+    "ZemaxError",
+    "parse_zmx",
+    "read_zmx",
 ]

@@ -72,6 +72,7 @@ class SurfaceSpec:
     aspheric: Mapping[int, float] = dataclasses.field(default_factory=dict)
     stop: bool = False
     label: str = ""
+    glass: str | None = None  # catalog name given with the material (informational for now)
 
     @property
     def curvature(self) -> float:
@@ -99,9 +100,14 @@ class Prescription:
 
 
 def load_prescription(path: str | pathlib.Path) -> Prescription:
-    """Read and validate a YAML lens data sheet (safe loader; duplicate keys are errors)."""
+    """Read and validate a lens data sheet: YAML (safe loader; duplicate keys are errors) or
+    a Zemax sequential `.zmx` file (`jaxbokeh.io._zemax`)."""
     path = pathlib.Path(path)
     source = str(path)
+    if path.suffix.lower() == ".zmx":
+        from jaxbokeh.io._zemax import parse_zmx, read_zmx
+
+        return parse_prescription(parse_zmx(read_zmx(path), source), source=source)
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as e:
@@ -278,7 +284,10 @@ def _parse_surface(item: Any, path: str, problems: list[str]) -> SurfaceSpec | N
         )
         return None
     label = str(item.get("id", ""))
-    return SurfaceSpec(radius, thickness, nd, vd, sd, conic, aspheric, stop, label)
+    mat = item.get("material")
+    glass = mat.get("glass") if isinstance(mat, Mapping) else None
+    glass = None if glass is None else str(glass)
+    return SurfaceSpec(radius, thickness, nd, vd, sd, conic, aspheric, stop, label, glass)
 
 
 def _parse_material(m: Any, path: str, problems: list[str]) -> tuple[float, float | None]:
@@ -379,3 +388,30 @@ def _check_crossings(surfaces: list[SurfaceSpec], object_index: float, problems,
         )
         surfaces[i] = dataclasses.replace(a, semi_diameter=min(a.semi_diameter, rx))
         surfaces[i + 1] = dataclasses.replace(b, semi_diameter=min(b.semi_diameter, rx))
+
+
+def prescription_to_mapping(p: Prescription) -> dict:
+    """A validated prescription as a mapping in the YAML format (for writing files)."""
+    surfaces = []
+    for s in p.surfaces:
+        m: dict[str, Any] = {"id": s.label} if s.label else {}
+        m["radius"] = s.radius
+        m["thickness"] = s.thickness
+        mat = None if s.nd == 1.0 and s.vd is None and s.glass is None else {"nd": s.nd}
+        if mat is not None and s.vd is not None:
+            mat["vd"] = s.vd
+        if mat is not None and s.glass is not None:
+            mat["glass"] = s.glass
+        m["material"] = mat
+        m["semi_diameter"] = s.semi_diameter
+        m["conic"] = s.conic
+        m["aspheric"] = {int(k): float(v) for k, v in sorted(s.aspheric.items())}
+        m["stop"] = s.stop
+        surfaces.append(m)
+    out: dict[str, Any] = {"name": p.name, "units": "mm"}
+    if p.object_index != 1.0:
+        out["object_index"] = p.object_index
+    out["surfaces"] = surfaces
+    if p.notes:
+        out["notes"] = list(p.notes)
+    return out

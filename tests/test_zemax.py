@@ -1,0 +1,162 @@
+"""Zemax .zmx import: encodings, units, EVENASPH PARM convention, glass fallbacks, rejected
+features with line numbers, `jaxbokeh convert`, and traces equal to the YAML lens."""
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+import yaml
+
+import jaxbokeh as jb
+from jaxbokeh.cli import main
+
+SINGLET = """VERS 190513 80 123457 L123457
+MODE SEQ
+NAME test singlet
+UNIT {unit} X W X CM MR CPMM
+SURF 0
+  TYPE STANDARD
+  CURV 0.0 0 0 0 0 ""
+  DISZ INFINITY
+SURF 1
+  STOP
+  TYPE STANDARD
+  CURV 0.0 0 0 0 0 ""
+  DISZ {t0}
+  DIAM {sd0} 1 0 0 1 ""
+SURF 2
+  COMM front asphere
+  TYPE EVENASPH
+  CURV {c1} 0 0 0 0 ""
+  PARM 1 0
+  PARM 2 {a4}
+  PARM 3 {a6}
+  CONI -0.8
+  DISZ {t1}
+  GLAS N-BK7 0 0 1.5168 6.4167E+1 0 0 0 0 0 0
+  DIAM {sd1} 1 0 0 1 ""
+SURF 3
+  TYPE STANDARD
+  CURV {c2} 0 0 0 0 ""
+  DISZ {t2}
+  DIAM {sd1} 1 0 0 1 ""
+SURF 4
+  TYPE STANDARD
+  CURV 0.0 0 0 0 0 ""
+  DISZ 0
+"""
+
+
+def _singlet(unit="MM", s=1.0):
+    """The same lens written in `unit` (s mm per unit)."""
+    return SINGLET.format(
+        unit=unit, t0=2 / s, sd0=5 / s, c1=0.02 * s, a4=-1.5e-6 * s**3, a6=2e-9 * s**5,
+        t1=5 / s, sd1=10 / s, c2=-0.02 * s, t2=47.5 / s,
+    )  # fmt: skip
+
+
+def _write(tmp_path, text, name="lens.zmx", encoding="utf-8"):
+    p = tmp_path / name
+    p.write_bytes(text.replace("\n", "\r\n").encode(encoding))
+    return p
+
+
+def test_evenasph_parm_convention_and_glass_fallback(tmp_path):
+    p = jb.load_prescription(_write(tmp_path, _singlet()))
+    assert [s.stop for s in p.surfaces] == [True, False, False]  # object and image dropped
+    s = p.surfaces[1]
+    assert s.radius == pytest.approx(50.0) and s.conic == -0.8
+    assert s.aspheric == pytest.approx({4: -1.5e-6, 6: 2e-9})  # PARM 2 -> r^4, PARM 3 -> r^6
+    assert (s.nd, s.vd, s.glass) == (1.5168, pytest.approx(64.167), "N-BK7")
+    assert p.surfaces[2].thickness == 47.5  # the image distance
+
+
+@pytest.mark.parametrize("encoding", ["utf-16", "utf-16-be", "utf-8-sig"])
+def test_utf16_with_bom_reads_like_ascii(tmp_path, encoding):
+    text = _singlet()
+    if encoding == "utf-16-be":
+        raw = b"\xfe\xff" + text.encode("utf-16-be")
+        (tmp_path / "be.zmx").write_bytes(raw)
+        path = tmp_path / "be.zmx"
+    else:
+        path = _write(tmp_path, text, encoding=encoding)
+    assert (
+        jb.load_prescription(path).surfaces
+        == jb.load_prescription(_write(tmp_path, text, "a.zmx")).surfaces
+    )
+
+
+@pytest.mark.parametrize("unit, s", [("CM", 10.0), ("IN", 25.4), ("M", 1000.0)])
+def test_units_scale_every_length_and_coefficient(tmp_path, unit, s):
+    mm = jb.load_prescription(_write(tmp_path, _singlet(), "mm.zmx"))
+    other = jb.load_prescription(_write(tmp_path, _singlet(unit, s), f"{unit}.zmx"))
+    for a, b in zip(mm.surfaces, other.surfaces, strict=True):
+        assert b.thickness == pytest.approx(a.thickness, rel=1e-12)
+        assert b.semi_diameter == pytest.approx(a.semi_diameter, rel=1e-12)
+        assert (b.radius is None) == (a.radius is None)
+        if a.radius is not None:
+            assert b.radius == pytest.approx(a.radius, rel=1e-12)
+        assert b.aspheric == pytest.approx(a.aspheric, rel=1e-12)
+
+
+def test_zmx_traces_like_the_equivalent_yaml(tmp_path, lens_dir):
+    zmx = _write(tmp_path, _singlet())
+    assert main(["convert", str(zmx), str(tmp_path / "lens.yaml")]) == 0
+    data = yaml.safe_load((tmp_path / "lens.yaml").read_text())
+    assert data["surfaces"][1]["material"] == {
+        "nd": 1.5168,
+        "vd": pytest.approx(64.167),
+        "glass": "N-BK7",
+    }
+    a = jb.load_lens(zmx, jnp.float64)
+    b = jb.load_lens(tmp_path / "lens.yaml", jnp.float64)
+    rays = jb.collimated_grid(a, 9, 2.0, dtype=jnp.float64)
+    ra, rb = jb.trace(a, rays), jb.trace(b, rays)
+    assert np.asarray(ra.valid).sum() > 20
+    np.testing.assert_array_equal(np.asarray(ra.positions), np.asarray(rb.positions))
+    # thick-lens check of the imported numbers: EFL from the lensmaker formula
+    n, r1, r2, t = 1.5168, 50.0, -50.0, 5.0
+    power = (n - 1) * (1 / r1 - 1 / r2 + (n - 1) * t / (n * r1 * r2))
+    assert float(jb.paraxial(a).efl) == pytest.approx(1 / power, rel=1e-12)
+
+
+def test_cli_info_accepts_zmx(tmp_path, capsys):
+    zmx = _write(tmp_path, _singlet(), encoding="utf-16")
+    assert main(["info", str(zmx), "--json"]) == 0
+    assert '"efl"' in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        (
+            ("TYPE EVENASPH", "TYPE TOROIDAL"),
+            "line 17 (surface 2): surface type TOROIDAL is not supported",
+        ),
+        (
+            ("TYPE EVENASPH", "TYPE COORDBRK"),
+            "line 17 (surface 2): surface type COORDBRK is not supported",
+        ),
+        (
+            ("  CONI -0.8", "  CONI -0.8\n  SCBD 1 0 0 0 0 5 0 0"),
+            "line 23 (surface 2): surface tilt/decenter",
+        ),
+        (
+            ("GLAS N-BK7 0 0 1.5168 6.4167E+1 0 0 0 0 0 0", "GLAS MIRROR 0 0"),
+            "line 24 (surface 2): mirrors are not supported",
+        ),
+        (("UNIT MM", "UNIT FT"), "line 4: UNIT 'FT' is not supported"),
+        (("CURV 0.02 ", "CURV abc "), "line 18 (surface 2): expected a number, got 'abc'"),
+    ],
+)
+def test_unsupported_features_are_rejected_with_line_and_surface(tmp_path, edit, message):
+    text = _singlet().replace(*edit, 1)
+    path = _write(tmp_path, text)
+    with pytest.raises(jb.PrescriptionError) as e:
+        jb.load_prescription(path)
+    assert f"{path}: {message}" in str(e.value)
+
+
+def test_glass_without_fallback_index_names_the_glass(tmp_path):
+    text = _singlet().replace("GLAS N-BK7 0 0 1.5168 6.4167E+1 0 0 0 0 0 0", "GLAS S-LAH66")
+    with pytest.raises(jb.PrescriptionError, match=r"surfaces\[1\]\.material\.nd: .*S-LAH66"):
+        jb.load_prescription(_write(tmp_path, text))
