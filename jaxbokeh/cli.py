@@ -29,12 +29,12 @@ def _lens_summary(path: str, x64: bool, wavelength_nm: float) -> dict:
     import jax.numpy as jnp
     import numpy as np
 
-    from jaxbokeh.io import load_lens, load_prescription
-    from jaxbokeh.lens import paraxial
+    from jaxbokeh.io import load_prescription
+    from jaxbokeh.lens import lens_from_prescription, paraxial
 
-    pres = load_prescription(path)
-    lens = load_lens(path, jnp.float64 if x64 else jnp.float32)
-    px = paraxial(lens.astype(jnp.float64) if x64 else lens, wavelength_nm)
+    pres = load_prescription(path)  # read and validated once
+    lens = lens_from_prescription(pres, jnp.float64 if x64 else jnp.float32)
+    px = paraxial(lens, wavelength_nm)
     asph = np.asarray(lens.aspheric)
     width = np.asarray(lens.proxy_hi - lens.proxy_lo)
     return {

@@ -264,7 +264,7 @@ def test_usage_errors_from_argparse(capsys):
 
 def test_console_script():
     exe = pathlib.Path(sys.executable).parent / "jaxbokeh"
-    if not exe.exists():
+    if not exe.exists():  # e.g. run from a checkout without `pip install -e .`: nothing to call
         pytest.skip(f"console script not installed next to {sys.executable}")
     env = dict(os.environ, JAX_PLATFORMS="cpu")
     good = subprocess.run(

@@ -49,6 +49,7 @@ def test_config_lens_files_load(path):
     _check_loaded(load_prescription(path), path)
 
 
+# ../shared exists in development checkouts only; the copies in configs/lenses are tested always
 @pytest.mark.skipif(not SHARED_LENSES.is_dir(), reason=f"{SHARED_LENSES} not present (CI clone)")
 @pytest.mark.parametrize("path", _yaml_files(SHARED_LENSES), ids=lambda p: p.stem)
 def test_shared_lens_files_load(path):
@@ -59,6 +60,7 @@ def test_there_are_lens_files():
     assert len(_yaml_files(CONFIG_LENSES)) >= 10
 
 
+# ../shared exists in development checkouts only; the copies in configs/lenses are tested always
 @pytest.mark.skipif(not SHARED_LENSES.is_dir(), reason=f"{SHARED_LENSES} not present (CI clone)")
 def test_config_copies_match_shared_lenses():
     """configs/lenses (what CI tests) must describe the same lenses as the shared originals."""
