@@ -24,11 +24,22 @@ from jaxbokeh.lens import (
     rebuild_proxies,
 )
 from jaxbokeh.solvers import Bisection, FalsePosition
-from jaxbokeh.trace import Rays, TraceResult, collimated_grid, status, trace
+from jaxbokeh.trace import (
+    BestFocus,
+    Rays,
+    TraceResult,
+    best_focus,
+    collimated_grid,
+    focus,
+    pupil_rays,
+    status,
+    trace,
+)
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "BestFocus",
     "Bisection",
     "FalsePosition",
     "LensSystem",
@@ -39,7 +50,9 @@ __all__ = [
     "RaysFileError",
     "SurfaceSpec",
     "TraceResult",
+    "best_focus",
     "collimated_grid",
+    "focus",
     "focus_at_infinity",
     "lens_from_prescription",
     "load_lens",
@@ -47,6 +60,7 @@ __all__ = [
     "load_rays",
     "paraxial",
     "parse_prescription",
+    "pupil_rays",
     "rebuild_proxies",
     "status",
     "trace",

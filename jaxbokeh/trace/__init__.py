@@ -1,18 +1,32 @@
 """Rays, intersection, refraction and the sequential trace with per-ray status."""
 
 from jaxbokeh.trace import _status as status
+from jaxbokeh.trace._focus import (
+    BestFocus,
+    best_focus,
+    focus,
+    point_source_grid,
+    pupil_rays,
+    spot_moments,
+)
 from jaxbokeh.trace._intersect import asphere_hit, quadric_hit
 from jaxbokeh.trace._rays import Rays, TraceResult
 from jaxbokeh.trace._sources import collimated_grid
 from jaxbokeh.trace._trace import DEFAULT_SOLVER, trace
 
 __all__ = [
+    "BestFocus",
     "DEFAULT_SOLVER",
     "Rays",
     "TraceResult",
     "asphere_hit",
+    "best_focus",
     "collimated_grid",
+    "focus",
+    "point_source_grid",
+    "pupil_rays",
     "quadric_hit",
+    "spot_moments",
     "status",
     "trace",
 ]
