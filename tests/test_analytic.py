@@ -1,5 +1,6 @@
 """The tracer against closed-form optics (float64)."""
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -47,7 +48,9 @@ def test_thick_singlet_efl_matches_lensmaker():
 
 
 def test_shipped_singlet_focus_matches_lensmaker(lens_dir):
-    lens = jb.load_lens(lens_dir / "singlet_biconvex_spherical.yaml", jnp.float64)
+    lens = jb.load_lens(
+        lens_dir / "singlet_biconvex_spherical.yaml", jnp.float64, catalog_glass=False
+    )
     n, r1, r2, t = N_BK7, 50.0, -50.0, 5.0
     power = (n - 1) * (1 / r1 - 1 / r2 + (n - 1) * t / (n * r1 * r2))
     np.testing.assert_allclose(float(jb.paraxial(lens).efl), 1 / power, rtol=1e-13)
@@ -59,7 +62,7 @@ def test_shipped_singlet_focus_matches_lensmaker(lens_dir):
 
 
 def test_hyperboloid_planoconvex_is_free_of_spherical_aberration(lens_dir):
-    lens = jb.load_lens(lens_dir / "planoconvex_hyperboloid.yaml", jnp.float64)
+    lens = jb.load_lens(lens_dir / "planoconvex_hyperboloid.yaml", jnp.float64, catalog_glass=False)
     radius = -25.84
     assert float(lens.conic[1]) == pytest.approx(-(N_BK7**2), abs=1e-12)
     focus = abs(radius) / (N_BK7 - 1)
@@ -145,7 +148,9 @@ def test_snell_invariant_on_every_surface_of_a_patent(lens_dir):
     """n (d x N) is preserved across each refraction (tangential momentum)."""
     from jaxbokeh.surfaces import sag_and_slope
 
-    lens = jb.load_lens(lens_dir / "sony_fe55_f1.8_za_US20150092100_ex1.yaml", jnp.float64)
+    lens = jb.load_lens(
+        lens_dir / "sony_fe55_f1.8_za_US20150092100_ex1.yaml", jnp.float64, catalog_glass=False
+    )
     rays = jb.collimated_grid(lens, 15, 8.0, dtype=jnp.float64)
     res = jb.trace(lens, rays, record_path=True)
     ok = np.asarray(res.valid)
@@ -225,10 +230,28 @@ def test_missed_and_not_bracketed_are_statuses_not_nans():
     assert not np.any(st_ == status.NOT_BRACKETED) and np.sum(st_ == status.OK) > 50
 
 
-def test_cauchy_model_matches_nd_and_abbe_number():
-    from jaxbokeh.lens import C_LINE_NM, D_LINE_NM, F_LINE_NM, cauchy_index
+def test_ndvd_model_matches_nd_abbe_number_and_the_normal_line():
+    from jaxbokeh.glass import (
+        C_LINE_NM,
+        D_LINE_NM,
+        F_LINE_NM,
+        G_LINE_NM,
+        NORMAL_LINE,
+        ndvd_index,
+    )  # fmt: skip
 
     nd, vd = jnp.float64(1.7), jnp.float64(35.0)
-    nF, nd_, nC = (cauchy_index(nd, vd, jnp.float64(w)) for w in (F_LINE_NM, D_LINE_NM, C_LINE_NM))
+    ng, nF, nd_, nC = (
+        ndvd_index(nd, vd, jnp.float64(w)) for w in (G_LINE_NM, F_LINE_NM, D_LINE_NM, C_LINE_NM)
+    )
     assert float(nd_) == pytest.approx(1.7, abs=1e-15)
     assert float((nd_ - 1) / (nF - nC)) == pytest.approx(35.0, rel=1e-12)
+    pgf = NORMAL_LINE[0] + NORMAL_LINE[1] * 35.0
+    assert float((ng - nF) / (nF - nC)) == pytest.approx(pgf, rel=1e-10)
+    # normal dispersion: the index falls with wavelength
+    assert float(ng) > float(nF) > float(nd_) > float(nC)
+    # V_d = inf is non-dispersive, with finite gradients
+    flat = [float(ndvd_index(1.6, jnp.inf, jnp.float64(w))) for w in (400.0, 587.5618, 700.0)]
+    assert flat == [1.6, 1.6, 1.6]
+    g = jax.grad(ndvd_index, (0, 1, 2))(jnp.float64(1.6), jnp.float64(jnp.inf), jnp.float64(500.0))
+    assert [float(x) for x in g] == [1.0, 0.0, 0.0]

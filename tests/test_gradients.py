@@ -16,9 +16,8 @@ from jaxbokeh.trace import quadric_hit
 LENS = "us8427765_ex1_compact_f2.1.yaml"
 
 
-@pytest.fixture(scope="module")
-def patent(lens_dir):
-    lens = jb.load_lens(lens_dir / LENS, jnp.float64)
+def _patent(lens_dir, catalog_glass):
+    lens = jb.load_lens(lens_dir / LENS, jnp.float64, catalog_glass=catalog_glass)
     rays = jb.collimated_grid(lens, 7, 6.0, dtype=jnp.float64)
     mask = jb.trace(lens, rays).valid
     w = jnp.asarray(np.random.default_rng(1).normal(size=(rays.count, 3)))
@@ -29,6 +28,12 @@ def patent(lens_dir):
         return jnp.sum(jnp.where(mask[:, None], w * (p + 10 * res.directions), 0.0))
 
     return lens, loss, mask
+
+
+@pytest.fixture(scope="module")
+def patent(lens_dir):
+    """The patent with the n_d/V_d model on every surface: n_d and V_d are the leaves."""
+    return _patent(lens_dir, False)
 
 
 def _fd(loss, lens, where, index, h):
@@ -58,7 +63,22 @@ def test_lens_gradients_match_finite_differences(patent, name, where, index, h):
     grad = eqx.filter_grad(loss)(lens)
     ad = float(where(grad)[index])
     fd = _fd(loss, lens, where, index, h)
+    assert abs(fd) > 1e-3, name  # a derivative that is really there
     assert ad == pytest.approx(fd, rel=1e-6, abs=1e-6 * max(1.0, abs(fd))), name
+
+
+@pytest.mark.parametrize(
+    "name, index, h",
+    [("A of the first element's catalog glass", (0, 0), 1e-7),
+     ("B_1 of the element after the stop", (5, 1), 1e-7),
+     ("C_1 of the element after the stop", (5, 4), 1e-8)],
+)  # fmt: skip
+def test_catalog_glass_coefficient_gradients(lens_dir, name, index, h):
+    lens, loss, _ = _patent(lens_dir, True)
+    assert bool(lens.catalog[index[0]])
+    ad = float(eqx.filter_grad(loss)(lens).glass[index])
+    fd = _fd(loss, lens, lambda l: l.glass, index, h)
+    assert abs(fd) > 1e-3 and ad == pytest.approx(fd, rel=1e-6), name
 
 
 def test_gradient_flows_only_through_the_final_newton_step(patent):

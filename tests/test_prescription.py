@@ -78,7 +78,16 @@ def test_real_file_metadata_and_clipping_note():
     assert len(p.surfaces) == 11 and p.stop_index == 4
     assert p.metadata["reference"]["fno"] == 2.1
     assert p.surfaces[0].label == "1" and p.surfaces[0].nd == pytest.approx(1.6968)
-    assert p.notes == ()
+    # loose glass spellings and name ties are resolved with a note each (README "Glass")
+    assert p.notes == (
+        "surfaces[2].material.glass: 'L-TIM28_MOLD' -> OHARA:L-TIM28 "
+        "(name without its '_' qualifier)",
+        "surfaces[5].material.glass: 'SF11' -> SCHOTT:SF11 (exact name), chosen over "
+        "HIKARI:SF11 by closest nd/vd",
+    )
+    assert [s.catalog_glass for s in p.surfaces if s.glass] == [
+        "HIKARI:J-LAK14", "OHARA:L-TIM28", "SCHOTT:SF11", "HOYA:TAF3", "HOYA:TAFD30"
+    ]  # fmt: skip
     # the Pentax data sheet gives one diameter for a cemented group: clipped with a note
     q = load_prescription(CONFIG_LENSES / "pentax_dfa50_f1.4_US20190250367_ex1.yaml")
     assert len(q.notes) == 1 and "surfaces[19] and surfaces[20]" in q.notes[0]
@@ -212,8 +221,8 @@ CASES = [
     (
         "unknown-top-level-key",
         _top(focal_length=50),
-        "focal_length: unknown top-level key (allowed: image_distance, name, object_index, "
-        "surfaces)",
+        "focal_length: unknown top-level key (allowed: glass_catalogs, glass_source, "
+        "image_distance, name, object_index, surfaces)",
     ),
     (
         "glass-index-below-1",
@@ -303,10 +312,16 @@ CASES = [
         "surfaces[0].material: expected null (air) or a mapping with nd and vd, got float 1.5",
     ),
     (
-        "material-glass-name-only",
-        _set(0, material={"glass": "N-BK7"}),
-        "surfaces[0].material.nd: missing required key (glass name 'N-BK7' given; catalogs are "
-        "not supported yet)",
+        "material-unknown-glass-only",
+        _set(0, material={"glass": "N-BK77X"}),
+        "surfaces[0].material.glass: unknown glass 'N-BK77X' in catalogs SCHOTT, OHARA, HOYA, "
+        "HIKARI, CDGM, SUMITA; closest: SCHOTT:N-BK7, SCHOTT:N-BK7HT, SCHOTT:N-BK7HTi, "
+        "SCHOTT:P-BK7, SCHOTT:N-ZK7, SUMITA:K-BK7 (and no nd/vd to fall back on), got 'N-BK77X'",
+    ),
+    (
+        "material-neither-index-nor-glass",
+        _set(0, material={"vd": 60.0}),
+        "surfaces[0].material.nd: missing required key (give nd and vd, or a glass name)",
     ),
     (
         "material-unknown-key",
@@ -505,7 +520,7 @@ def test_yaml_merge_keys_are_not_duplicates(tmp_path):
     )
     e = _error(_write(tmp_path, text))  # only the unknown top-level key 'common'
     assert e.problems == [
-        "common: unknown top-level key (allowed: image_distance, name, object_index, surfaces)"
+        "common: unknown top-level key (allowed: glass_catalogs, glass_source, image_distance, name, object_index, surfaces)"
     ]
 
 

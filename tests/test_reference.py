@@ -74,7 +74,7 @@ def _case(name):
     """Prescription, float64 lens, the rays (axis + field), reference and jaxbokeh traces."""
     path = LENS_DIR / f"{name}.yaml"
     p = jb.load_prescription(path)
-    lens = jb.load_lens(path, jnp.float64)
+    lens = jb.load_lens(path, jnp.float64, catalog_glass=False)
     fields = (jnp.asarray(0.0), jnp.asarray(FIELD_DEG[name]))  # traced: one compilation
     grids = [_grid(lens, GRID, f, dtype=jnp.float64) for f in fields]
     o = np.concatenate([np.asarray(g.origins) for g in grids])
@@ -130,7 +130,7 @@ def _ulp32(x):
 @pytest.mark.parametrize("name", sorted(FIELD_DEG))
 def test_float32_asphere_hit_accuracy(name):
     p, _, _, ref, _ = _case(name)
-    lens = jb.load_lens(LENS_DIR / f"{name}.yaml", jnp.float32)
+    lens = jb.load_lens(LENS_DIR / f"{name}.yaml", jnp.float32, catalog_glass=False)
     solver32 = DEFAULT_SOLVER  # a solver, or (newer tracers) one per dtype
     if isinstance(solver32, dict):
         solver32 = solver32[jnp.dtype(jnp.float32)]

@@ -114,7 +114,9 @@ def test_zmx_traces_like_the_equivalent_yaml(tmp_path, lens_dir):
     assert np.asarray(ra.valid).sum() > 20
     np.testing.assert_array_equal(np.asarray(ra.positions), np.asarray(rb.positions))
     # thick-lens check of the imported numbers: EFL from the lensmaker formula
-    n, r1, r2, t = 1.5168, 50.0, -50.0, 5.0
+    assert bool(a.catalog[1])  # N-BK7 from the SCHOTT catalog, its own n at the d-line
+    n, r1, r2, t = float(a.indices(587.5618)[1]), 50.0, -50.0, 5.0
+    assert n == pytest.approx(1.5168, abs=1e-6)
     power = (n - 1) * (1 / r1 - 1 / r2 + (n - 1) * t / (n * r1 * r2))
     assert float(jb.paraxial(a).efl) == pytest.approx(1 / power, rel=1e-12)
 
@@ -156,7 +158,23 @@ def test_unsupported_features_are_rejected_with_line_and_surface(tmp_path, edit,
     assert f"{path}: {message}" in str(e.value)
 
 
-def test_glass_without_fallback_index_names_the_glass(tmp_path):
+def test_glass_without_fallback_index_comes_from_the_catalog(tmp_path):
     text = _singlet().replace("GLAS N-BK7 0 0 1.5168 6.4167E+1 0 0 0 0 0 0", "GLAS S-LAH66")
-    with pytest.raises(jb.PrescriptionError, match=r"surfaces\[1\]\.material\.nd: .*S-LAH66"):
+    s = jb.load_prescription(_write(tmp_path, text)).surfaces[1]
+    assert s.catalog_glass == "OHARA:S-LAH66" and s.nd == pytest.approx(1.772499, abs=2e-6)
+    # an unknown name with no fallback nd/vd is one error naming the glass and its neighbours
+    text = text.replace("GLAS S-LAH66", "GLAS S-LAH660")
+    with pytest.raises(jb.PrescriptionError, match=r"surfaces\[1\]\.material\.glass: unknown "
+                       r"glass 'S-LAH660' .*closest: OHARA:S-LAH66"):  # fmt: skip
         jb.load_prescription(_write(tmp_path, text))
+
+
+def test_gcat_orders_the_catalogs_a_name_is_looked_up_in(tmp_path):
+    # SF11 is in both SCHOTT and HIKARI; with no fallback nd/vd the GCAT order decides
+    text = _singlet().replace("GLAS N-BK7 0 0 1.5168 6.4167E+1 0 0 0 0 0 0", "GLAS SF11")
+    for gcat, want in (("GCAT HIKARI SCHOTT", "HIKARI:SF11"), ("GCAT SCHOTT MISC", "SCHOTT:SF11")):
+        p = jb.load_prescription(_write(tmp_path, f"{gcat}\n{text}"))
+        assert p.glass_catalogs == tuple(
+            gcat.split()[1:2] + (["SCHOTT"] if "HIKARI" in gcat else [])
+        )
+        assert p.surfaces[1].catalog_glass == want

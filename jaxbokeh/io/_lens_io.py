@@ -19,10 +19,14 @@ class RaysFileError(ValueError):
     """A rays file that cannot be read; names the file, the key and the value."""
 
 
-def load_lens(path: str | pathlib.Path, dtype=jnp.float32) -> LensSystem:
-    """Read a YAML lens data sheet and build its `LensSystem` (float32 unless asked)."""
+def load_lens(
+    path: str | pathlib.Path, dtype=jnp.float32, catalog_glass: bool = True
+) -> LensSystem:
+    """Read a lens data sheet (YAML or `.zmx`) and build its `LensSystem` (float32 unless
+    asked). `catalog_glass=False`: the n_d/V_d model on every surface (stated n_d exactly
+    at the d-line), ignoring resolved catalog glasses."""
     p = load_prescription(path)
-    return lens_from_prescription(p, dtype)
+    return lens_from_prescription(p, dtype, catalog_glass)
 
 
 def load_rays(path: str | pathlib.Path) -> tuple[np.ndarray, np.ndarray]:

@@ -27,7 +27,10 @@ __all__ = [
     "parse_prescription",
 ]
 
-_TOP_KEYS = {"name", "surfaces", "image_distance", "object_index"}
+_TOP_KEYS = {
+    "name", "surfaces", "image_distance", "object_index", "glass_source", "glass_catalogs"
+}  # fmt: skip
+GLASS_SOURCES = ("auto", "catalog", "nd_vd")
 _INFO_TOP_KEYS = {
     "id",
     "kind",
@@ -72,7 +75,9 @@ class SurfaceSpec:
     aspheric: Mapping[int, float] = dataclasses.field(default_factory=dict)
     stop: bool = False
     label: str = ""
-    glass: str | None = None  # catalog name given with the material (informational for now)
+    glass: str | None = None  # glass name as written in the data sheet
+    catalog_glass: str | None = None  # 'VENDOR:NAME' it resolved to (None: nd/vd model)
+    dispersion: tuple[float, ...] | None = None  # its 15 coefficients (jaxbokeh.glass)
 
     @property
     def curvature(self) -> float:
@@ -93,6 +98,8 @@ class Prescription:
     object_index: float = 1.0
     metadata: Mapping[str, Any] = dataclasses.field(default_factory=dict)
     notes: tuple[str, ...] = ()  # adjustments made while loading (e.g. clipped apertures)
+    glass_source: str = "auto"
+    glass_catalogs: tuple[str, ...] | None = None
 
     @property
     def stop_index(self) -> int:
@@ -190,6 +197,12 @@ def parse_prescription(data: Any, source: str = "<mapping>") -> Prescription:
             f"units: lengths must be in mm (convert the file), got {_show(data['units'])}"
         )
     object_index = _number(data, "object_index", "object_index", problems, default=1.0)
+    glass_source = data.get("glass_source", "auto")
+    if glass_source not in GLASS_SOURCES:
+        problems.append(
+            f"glass_source: expected one of {', '.join(GLASS_SOURCES)}, got {_show(glass_source)}"
+        )
+    catalogs = _parse_catalogs(data.get("glass_catalogs"), problems)
     if object_index is not None and object_index < 1.0:
         problems.append(f"object_index: refractive index must be >= 1, got {object_index!r}")
     raw = data.get("surfaces")
@@ -202,6 +215,8 @@ def parse_prescription(data: Any, source: str = "<mapping>") -> Prescription:
             spec = _parse_surface(item, f"surfaces[{i}]", problems)
             if spec is not None:
                 surfaces.append(spec)
+        if len(surfaces) == len(raw) and glass_source in GLASS_SOURCES:
+            _resolve_glasses(surfaces, glass_source, catalogs, problems, notes)
         stops = [i for i, s in enumerate(surfaces) if s.stop]
         if len(surfaces) == len(raw):
             if not stops:
@@ -210,7 +225,8 @@ def parse_prescription(data: Any, source: str = "<mapping>") -> Prescription:
                 )
             elif len(stops) > 1:
                 problems.append(f"surfaces: more than one stop, at indices {stops}")
-            _check_crossings(surfaces, object_index or 1.0, problems, notes)
+            if not any(math.isnan(x.nd) for x in surfaces):  # NaN: glass not resolved
+                _check_crossings(surfaces, object_index or 1.0, problems, notes)
     image_distance = _number(data, "image_distance", "image_distance", problems, default=None)
     if image_distance is not None and surfaces and not problems:
         last = surfaces[-1]
@@ -224,7 +240,10 @@ def parse_prescription(data: Any, source: str = "<mapping>") -> Prescription:
     if problems:
         raise PrescriptionError(source, problems)
     meta = {k: data[k] for k in data if k in _INFO_TOP_KEYS}
-    return Prescription(str(name), tuple(surfaces), source, float(object_index), meta, tuple(notes))
+    return Prescription(
+        str(name), tuple(surfaces), source, float(object_index), meta, tuple(notes),
+        glass_source, catalogs,
+    )  # fmt: skip
 
 
 def _show(value: Any) -> str:
@@ -299,10 +318,12 @@ def _parse_material(m: Any, path: str, problems: list[str]) -> tuple[float, floa
     for key in m:
         if key not in _MATERIAL_KEYS | _INFO_MATERIAL_KEYS:
             problems.append(f"{path}.{key}: unknown material key (allowed: nd, vd, glass)")
+    if "glass" in m and not isinstance(m["glass"], str):
+        problems.append(f"{path}.glass: expected a glass name, got {_show(m['glass'])}")
     if "nd" not in m:
-        glass = m.get("glass")
-        extra = f" (glass name {glass!r} given; catalogs are not supported yet)" if glass else ""
-        problems.append(f"{path}.nd: missing required key{extra}")
+        if m.get("glass") is not None:
+            return math.nan, None  # n_d and V_d come from the catalog
+        problems.append(f"{path}.nd: missing required key (give nd and vd, or a glass name)")
         return 1.0, None
     nd = _number(m, "nd", f"{path}.nd", problems)
     vd = _number(m, "vd", f"{path}.vd", problems, default=None, allow_none=True)
@@ -311,6 +332,73 @@ def _parse_material(m: Any, path: str, problems: list[str]) -> tuple[float, floa
     if vd is not None and vd <= 0:
         problems.append(f"{path}.vd: Abbe number must be > 0, got {vd!r}")
     return (nd if nd is not None else 1.0), vd
+
+
+def _parse_catalogs(v: Any, problems: list[str]) -> tuple[str, ...] | None:
+    from jaxbokeh.io._glass_catalog import VENDORS
+
+    if v is None:
+        return None
+    if isinstance(v, str):
+        v = [v]
+    if not isinstance(v, list) or not all(isinstance(x, str) for x in v):
+        problems.append(f"glass_catalogs: expected a list of catalog names, got {_show(v)}")
+        return None
+    bad = [x for x in v if x.upper() not in VENDORS]
+    if bad:
+        problems.append(f"glass_catalogs: unknown catalog(s) {bad} (known: {', '.join(VENDORS)})")
+        return None
+    return tuple(x.upper() for x in v)
+
+
+# a catalog glass whose n_d differs this much from the stated n_d is a different glass
+ND_MISMATCH = 2e-3
+
+
+def _resolve_glasses(surfaces, source, catalogs, problems, notes) -> None:
+    """Look named glasses up in the catalogs (see README "Glass"); fills n_d/V_d if absent.
+
+    `auto`: the catalog where the name resolves and agrees with a stated n_d, otherwise the
+    n_d/V_d model, with a note; `catalog`: every named glass must resolve and agree;
+    `nd_vd`: names are not looked up.
+    """
+    from jaxbokeh.io._glass_catalog import GlassError, find_glass
+
+    for i, s in enumerate(surfaces):
+        path = f"surfaces[{i}].material.glass"
+        stated = not math.isnan(s.nd)
+        if s.glass is None or (source == "nd_vd" and stated):
+            continue
+        try:
+            g, how = find_glass(s.glass, catalogs, s.nd if stated else None, s.vd)
+        except GlassError as e:
+            if source == "auto" and stated:
+                notes.append(f"{path}: {e}; using the stated nd/vd")
+            else:
+                extra = "" if stated else " (and no nd/vd to fall back on)"
+                problems.append(f"{path}: {e}{extra}, got {s.glass!r}")
+            continue
+        nd_cat = float(g.index(587.5618))
+        if stated and abs(nd_cat - s.nd) > ND_MISMATCH:
+            msg = (
+                f"{path}: {how} has n_d {nd_cat:.6f}, but the surface states nd {s.nd!r}: "
+                f"a different glass"
+            )
+            if source == "catalog":
+                problems.append(f"{msg} (qualify the name as 'VENDOR:NAME' or set glass_source: "
+                                f"nd_vd), got {s.glass!r}")  # fmt: skip
+            else:
+                notes.append(f"{msg}; using the stated nd/vd")
+            continue
+        if source == "nd_vd":  # no stated nd: the catalog's n_d and V_d feed the model
+            surfaces[i] = dataclasses.replace(s, nd=nd_cat, vd=g.vd)
+            continue
+        if not how.endswith("(exact name)"):  # loose spellings and ties are worth a note
+            notes.append(f"{path}: {how}")
+        surfaces[i] = dataclasses.replace(
+            s, nd=s.nd if stated else nd_cat, vd=s.vd if stated else g.vd,
+            catalog_glass=f"{g.vendor}:{g.name}", dispersion=g.coefficients,
+        )  # fmt: skip
 
 
 def _parse_aspheric(a: Any, path: str, problems: list[str]) -> dict[int, float]:
@@ -409,6 +497,10 @@ def prescription_to_mapping(p: Prescription) -> dict:
         m["stop"] = s.stop
         surfaces.append(m)
     out: dict[str, Any] = {"name": p.name, "units": "mm"}
+    if p.glass_source != "auto":
+        out["glass_source"] = p.glass_source
+    if p.glass_catalogs:
+        out["glass_catalogs"] = list(p.glass_catalogs)
     if p.object_index != 1.0:
         out["object_index"] = p.object_index
     out["surfaces"] = surfaces

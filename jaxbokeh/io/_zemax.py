@@ -4,7 +4,8 @@ Supported: `UNIT` (MM, CM, IN, M/METER), `SURF n` blocks with `TYPE STANDARD` or
 `TYPE EVENASPH`, `CURV`, `DISZ` (a number or `INFINITY`), `DIAM` (a semi-diameter),
 `CONI`, `PARM n v` (EVENASPH: `PARM 1` is the r^2 coefficient, `PARM 2` r^4, ...),
 `GLAS name ... nd vd ...` (the catalog name and its fallback index and Abbe number),
-`STOP`, `COMM`. Surface 0 is the object (its distance is a conjugate, not part of the
+`STOP`, `COMM`, and `GCAT` (the catalogs to look glass names up in, in order; catalogs
+we do not ship are skipped). Surface 0 is the object (its distance is a conjugate, not part of the
 lens), the last surface is the image plane (the thickness before it is the image
 distance). Files may be UTF-16 with a byte-order mark, UTF-8 or ASCII. Anything else that
 changes the geometry (coordinate breaks, tilts and decenters, mirrors, other surface
@@ -65,6 +66,7 @@ def _number(tok: str, where: str) -> float:
 def parse_zmx(text: str, source: str = "<zmx>") -> dict:
     """Turn `.zmx` text into a mapping in the YAML prescription format (mm)."""
     scale = 1.0
+    catalogs: list[str] = []
     surfs: list[dict] = []
     cur = None
     for lineno, line in enumerate(text.splitlines(), 1):
@@ -78,6 +80,10 @@ def parse_zmx(text: str, source: str = "<zmx>") -> dict:
             if unit not in _UNITS:
                 raise ZemaxError(f"{where}: UNIT {tok[1]!r} is not supported (MM, CM, IN, M)")
             scale = _UNITS[unit]
+        elif key == "GCAT":
+            from jaxbokeh.io._glass_catalog import VENDORS
+
+            catalogs = [t.upper() for t in tok[1:] if t.upper() in VENDORS]
         elif key == "SURF":
             cur = {"index": int(_number(tok[1], where)), "line": lineno, "type": "STANDARD",
                    "curv": 0.0, "disz": 0.0, "diam": 0.0, "coni": 0.0, "parm": {}, "glas": None,
@@ -90,7 +96,10 @@ def parse_zmx(text: str, source: str = "<zmx>") -> dict:
     if len(surfs) < 3:
         raise ZemaxError(f"{source}: expected an object, at least one lens surface and an image "
                          f"surface, found {len(surfs)} SURF block(s)")  # fmt: skip
-    return _to_mapping(surfs, scale, source)
+    out = _to_mapping(surfs, scale, source)
+    if catalogs:
+        out["glass_catalogs"] = catalogs
+    return out
 
 
 def _surface_line(cur: dict, key: str, tok: list[str], line: str, where: str) -> None:

@@ -7,7 +7,6 @@ from jaxbokeh.lens._system import (
     D_LINE_NM,
     F_LINE_NM,
     LensSystem,
-    cauchy_index,
 )
 
 __all__ = [
@@ -16,7 +15,6 @@ __all__ = [
     "F_LINE_NM",
     "LensSystem",
     "ParaxialData",
-    "cauchy_index",
     "focus_at_infinity",
     "lens_from_prescription",
     "paraxial",

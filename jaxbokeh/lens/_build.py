@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 import jax.numpy as jnp
 import numpy as np
 
+from jaxbokeh.glass._dispersion import constant_coefficients
 from jaxbokeh.lens._system import LensSystem
 from jaxbokeh.solvers._proxy import build_proxy
 
@@ -35,9 +36,20 @@ def _coefficient_arrays(surfaces):
     return even, odd
 
 
-def lens_from_prescription(p: Prescription, dtype=jnp.float32) -> LensSystem:
-    """Stack a prescription's surfaces into arrays; proxies for aspheres in float64."""
+def lens_from_prescription(
+    p: Prescription, dtype=jnp.float32, catalog_glass: bool = True
+) -> LensSystem:
+    """Stack a prescription's surfaces into arrays; proxies for aspheres in float64.
+
+    Surfaces whose glass was resolved in a catalog use its dispersion formula;
+    `catalog_glass=False` uses the n_d/V_d model everywhere instead (the stated n_d at the
+    d-line, e.g. to compare with tracers given constant indices).
+    """
     s = p.surfaces
+    use = [catalog_glass and x.dispersion is not None for x in s]
+    glass = [
+        x.dispersion if u else constant_coefficients(x.nd) for x, u in zip(s, use, strict=True)
+    ]
     even, odd = _coefficient_arrays(s)
     proxies = [
         build_proxy(x.curvature, x.conic, dict(x.aspheric), x.semi_diameter)
@@ -59,6 +71,8 @@ def lens_from_prescription(p: Prescription, dtype=jnp.float32) -> LensSystem:
         nd=arr([x.nd for x in s]),
         vd=arr([math.inf if x.vd is None else x.vd for x in s]),
         object_index=arr(p.object_index),
+        glass=arr(glass),
+        catalog=jnp.asarray(use, bool),
         proxy_curvature=arr(pc),
         proxy_lo=arr(plo),
         proxy_hi=arr(phi),

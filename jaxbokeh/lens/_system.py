@@ -12,29 +12,15 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Bool, Float
 
-__all__ = ["LensSystem", "D_LINE_NM", "F_LINE_NM", "C_LINE_NM", "cauchy_b", "cauchy_index"]
+from jaxbokeh.glass._dispersion import (
+    C_LINE_NM,
+    D_LINE_NM,
+    F_LINE_NM,
+    coefficient_index,
+    ndvd_index,
+)
 
-D_LINE_NM = 587.5618
-F_LINE_NM = 486.1327
-C_LINE_NM = 656.2725
-
-
-def _inv2(lam_nm):
-    return (1e3 / lam_nm) ** 2  # 1/um^2
-
-
-def cauchy_b(nd, vd):
-    """B (um^2) of the Cauchy model n = n_d + B (1/lambda^2 - 1/lambda_d^2)."""
-    return (nd - 1) / (vd * (_inv2(F_LINE_NM) - _inv2(C_LINE_NM)))
-
-
-def cauchy_index(nd, vd, wavelength_nm):
-    """Two-term Cauchy index n = A + B / lambda^2 fixed by n_d and the Abbe number V_d.
-
-    Exact at the d-line and with n_F - n_C = (n_d - 1) / V_d; vd = inf is non-dispersive.
-    (A stand-in until catalog glasses arrive; its error against catalogs is not yet measured.)
-    """
-    return nd + cauchy_b(nd, vd) * (_inv2(wavelength_nm) - _inv2(D_LINE_NM))
+__all__ = ["LensSystem", "D_LINE_NM", "F_LINE_NM", "C_LINE_NM"]
 
 
 class LensSystem(eqx.Module):
@@ -43,7 +29,9 @@ class LensSystem(eqx.Module):
     Differentiable leaves (all float): `curvature` (1/mm), `conic`, `even` (S, Ne)
     coefficients of r^2, r^4, ... (mm^(1-p)), `odd` (S, No) coefficients of r^1, r^3, ...,
     `thickness` (S,) to the next surface (last: to the image plane), `semi_diameter`,
-    `nd`, `vd` (medium after each surface; vd = inf: non-dispersive), `object_index`.
+    `nd`, `vd` (medium after each surface; vd = inf: non-dispersive), `object_index`,
+    and `glass` (S, 15) catalog dispersion coefficients (`jaxbokeh.glass`), used where
+    `catalog` is set; elsewhere the index follows the n_d/V_d model (`ndvd_index`).
     Proxy spheres for the aspheric bracket (`proxy_*`) are built offline in float64 and
     are not differentiated. `aspheric` flags surfaces that need the iterative solver.
     """
@@ -57,6 +45,8 @@ class LensSystem(eqx.Module):
     nd: Float[Array, " s"]
     vd: Float[Array, " s"]
     object_index: Float[Array, ""]
+    glass: Float[Array, "s 15"]
+    catalog: Bool[Array, " s"]
     proxy_curvature: Float[Array, " s"]
     proxy_lo: Float[Array, " s"]
     proxy_hi: Float[Array, " s"]
@@ -81,11 +71,6 @@ class LensSystem(eqx.Module):
         )
 
     @property
-    def dispersion(self) -> Float[Array, " s"]:
-        """Cauchy B coefficient (um^2) of the medium after each surface (0: non-dispersive)."""
-        return cauchy_b(self.nd, self.vd)
-
-    @property
     def image_z(self) -> Float[Array, ""]:
         """Axial position of the image plane (mm)."""
         return jnp.sum(self.thickness)
@@ -93,7 +78,8 @@ class LensSystem(eqx.Module):
     def indices(self, wavelength_nm) -> Float[Array, "... s"]:
         """Refractive index after each surface at the given wavelength(s) (nm)."""
         lam = jnp.asarray(wavelength_nm, self.dtype)[..., None]
-        return cauchy_index(self.nd, self.vd, lam)
+        model = ndvd_index(self.nd, self.vd, lam)
+        return jnp.where(self.catalog, coefficient_index(self.glass, lam), model)
 
     def astype(self, dtype) -> LensSystem:
         """The same lens with every floating leaf cast to `dtype`."""

@@ -22,7 +22,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax.sharding import Mesh, PartitionSpec as P
 
-from jaxbokeh.lens._system import D_LINE_NM, LensSystem
+from jaxbokeh.lens._system import LensSystem
 from jaxbokeh.solvers._false_position import AbstractBracketSolver, FalsePosition
 from jaxbokeh.trace import _status as st
 from jaxbokeh.trace._intersect import asphere_hit, conic_normal_slope, quadric_hit
@@ -67,8 +67,8 @@ def _hit(o, d, surf, solver, tol, implicit):
 
 def _step(solver, tol, record, implicit, carry, surf):
     # fail = status + 8 (surface + 1) of the first failure, 0 while the ray is alive
-    x, y, z, dx, dy, dz, opl, fail, (index, w) = carry
-    c, k, even, odd, pc, plo, phi, asph, sd, t_prev, nd, disp, nd0, disp0, vertex = surf
+    x, y, z, dx, dy, dz, opl, fail, index = carry
+    c, k, even, odd, pc, plo, phi, asph, sd, t_prev, n1, n2, vertex = surf
     z = z - t_prev
     o, d = (x, y, z), (dx, dy, dz)
     t, g, code = _hit(o, d, (c, k, even, odd, pc, plo, phi, asph), solver, tol, implicit)
@@ -79,8 +79,6 @@ def _step(solver, tol, record, implicit, carry, surf):
     code = jnp.where((code == st.OK) & (t < -1e-6), st.MISSED, code)
     inv = jax.lax.rsqrt(1 + g * g * r2)
     nrm = (-g * hx * inv, -g * hy * inv, inv)
-    n1 = nd0 + disp0 * w  # Cauchy: n = n_d + B (1/lambda^2 - 1/lambda_d^2)
-    n2 = nd + disp * w
     dnew, tir = _refract(d, nrm, n1 / n2)
     code = jnp.where((code == st.OK) & tir, st.TIR, code)
     alive = (fail == 0) & (code == st.OK)
@@ -94,7 +92,7 @@ def _step(solver, tol, record, implicit, carry, surf):
         keep(dnew[2], dz),
         opl + jnp.where(alive, n1 * t, 0),
         jnp.where((fail == 0) & (code != st.OK), code + 8 * (index + 1), fail),
-        (index + 1, w),
+        index + 1,
     )
     rec = jnp.stack([out[0], out[1], out[2] + vertex], -1) if record else None
     return out, rec
@@ -114,7 +112,8 @@ def _normalized(v):
 
 def _trace_chunk(lens, origins, d, lam, status, solver, tolerance, record_path, options):
     dtype = origins.dtype
-    w = (1e3 / lam) ** 2 - (1e3 / D_LINE_NM) ** 2  # 1/um^2 relative to the d-line
+    n_after = lens.indices(lam).T  # (surfaces, rays): medium after each surface
+    n_before = jnp.concatenate([jnp.broadcast_to(lens.object_index, lam.shape)[None], n_after[:-1]])
     nrays = origins.shape[0]
     carry = (
         origins[:, 0],
@@ -125,16 +124,14 @@ def _trace_chunk(lens, origins, d, lam, status, solver, tolerance, record_path, 
         d[:, 2],
         jnp.zeros((nrays,), dtype),
         status,
-        (jnp.int32(0), w),
+        jnp.int32(0),
     )
     zero = jnp.zeros((1,), dtype)
     t_prev = jnp.concatenate([zero, lens.thickness[:-1]])
-    nd0 = jnp.concatenate([lens.object_index[None], lens.nd[:-1]])  # medium before each surface
-    disp0 = jnp.concatenate([zero, lens.dispersion[:-1]])
     xs = (
         lens.curvature, lens.conic, lens.even, lens.odd, lens.proxy_curvature, lens.proxy_lo,
-        lens.proxy_hi, lens.aspheric, lens.semi_diameter, t_prev, lens.nd, lens.dispersion,
-        nd0, disp0, lens.vertices,
+        lens.proxy_hi, lens.aspheric, lens.semi_diameter, t_prev, n_before, n_after,
+        lens.vertices,
     )  # fmt: skip
     implicit, remat, unroll = options
     step = lambda cr, s: _step(solver, tolerance, record_path, implicit, cr, s)  # noqa: E731
@@ -142,7 +139,7 @@ def _trace_chunk(lens, origins, d, lam, status, solver, tolerance, record_path, 
         step = jax.checkpoint(step)
     carry, path = jax.lax.scan(step, carry, xs, unroll=unroll)
     x, y, z, dx, dy, dz, opl, fail, _ = carry
-    n_last = lens.nd[-1] + lens.dispersion[-1] * w
+    n_last = n_after[-1]
     # to the image plane (flat, unvignetted)
     z = z - lens.thickness[-1]
     ok = dz > 0

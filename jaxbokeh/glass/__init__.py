@@ -1,0 +1,31 @@
+"""Glass dispersion: catalog formulas and the n_d/V_d model (pure JAX, differentiable).
+
+Catalog glasses by name come from `jaxbokeh.io.find_glass` (the file layer); this package
+only evaluates indices.
+"""
+
+from jaxbokeh.glass._dispersion import (
+    C_LINE_NM,
+    D_LINE_NM,
+    F_LINE_NM,
+    G_LINE_NM,
+    NORMAL_LINE,
+    NUM_COEFFICIENTS,
+    coefficient_index,
+    constant_coefficients,
+    ndvd_coefficients,
+    ndvd_index,
+)
+
+__all__ = [
+    "C_LINE_NM",
+    "D_LINE_NM",
+    "F_LINE_NM",
+    "G_LINE_NM",
+    "NORMAL_LINE",
+    "NUM_COEFFICIENTS",
+    "coefficient_index",
+    "constant_coefficients",
+    "ndvd_coefficients",
+    "ndvd_index",
+]

@@ -1,0 +1,113 @@
+"""Refractive index as a function of wavelength: catalog formulas and the nd/Vd model.
+
+Every catalog glass of the supported vendors is written in one form, in the square of the
+wavelength x = lambda^2 (lambda in micrometres):
+
+    n^2 = A + sum_i B_i x / (x - C_i) + sum_k D_k x^k,   k in (2, 1, -1, -2, ..., -6)
+
+which holds the refractiveindex.info "formula 1" and "formula 2" Sellmeier forms (three
+terms; formula 1's C_i are squared on reading) and the "formula 3" polynomial (Schott's
+old series) whose powers of lambda are the even integers 4, 2, -2, ..., -12. The 15
+coefficients are stacked as `[A, B_1..B_3, C_1..C_3, D_2, D_1, D_-1, ..., D_-6]`.
+
+Surfaces that give only n_d and V_d use `ndvd_index`, see its docstring.
+"""
+
+from __future__ import annotations
+
+import jax.numpy as jnp
+from jaxtyping import Array, ArrayLike, Float
+
+__all__ = [
+    "D_LINE_NM",
+    "F_LINE_NM",
+    "C_LINE_NM",
+    "G_LINE_NM",
+    "NUM_COEFFICIENTS",
+    "POWERS",
+    "constant_coefficients",
+    "coefficient_index",
+    "ndvd_index",
+    "ndvd_coefficients",
+]
+
+D_LINE_NM = 587.5618  # helium d
+F_LINE_NM = 486.1327  # hydrogen F
+C_LINE_NM = 656.2725  # hydrogen C
+G_LINE_NM = 435.8343  # mercury g
+
+POWERS = (2, 1, -1, -2, -3, -4, -5, -6)  # powers of x = lambda^2 in the D terms
+NUM_COEFFICIENTS = 1 + 3 + 3 + len(POWERS)
+
+
+def constant_coefficients(n: float) -> list[float]:
+    """The 15 coefficients of a medium with the same index `n` at every wavelength."""
+    return [n * n] + [0.0] * (NUM_COEFFICIENTS - 1)
+
+
+def coefficient_index(coefficients: Float[ArrayLike, "... 15"], wavelength_nm) -> Array:
+    """Index n(lambda) from stacked catalog coefficients; broadcasts over leading axes.
+
+    Differentiable in the wavelength and in the coefficients. Inside a formula's range the
+    argument of the square root is positive; outside (far UV/IR) it is clamped so that
+    no NaN appears, and the result is then meaningless (the catalog layer checks ranges).
+    """
+    c = jnp.asarray(coefficients)
+    x = (jnp.asarray(wavelength_nm, c.dtype) * 1e-3) ** 2
+    a, b, cc, d = c[..., 0], c[..., 1:4], c[..., 4:7], c[..., 7:]
+    xe = x[..., None]
+    den = xe - cc
+    den = jnp.where(den == 0, 1, den)  # a pole sits outside every formula's range
+    sell = jnp.sum(b * xe / den, axis=-1)
+    ix = 1 / x
+    px = jnp.stack([x * x, x, ix, ix * ix, ix**3, ix**4, ix**5, ix**6], axis=-1)
+    n2 = a + sell + jnp.sum(d * px, axis=-1)
+    return jnp.sqrt(jnp.maximum(n2, 1e-6))
+
+
+# Normal line of the relative partial dispersion P_gF = (n_g - n_F) / (n_F - n_C) against
+# V_d, least-squares over the 1609 catalog glasses (SCHOTT, OHARA, HOYA, HIKARI, CDGM,
+# SUMITA) that state n_d and V_d; rms scatter 0.011. Re-derived and checked by
+# experiments/glass_models.py (SCHOTT's published line, 0.6438 - 0.001682 V_d, is close).
+NORMAL_LINE = (0.64797, -0.001714)
+
+
+def _inv2(wavelength_nm):
+    return (1e3 / wavelength_nm) ** 2  # 1/um^2
+
+
+def ndvd_coefficients(nd, vd):
+    """(A, B, C) of the nd/Vd model n = A + B / lambda^2 + C / lambda^4 (lambda in um).
+
+    Three conditions fix the three terms, in closed form: n(d) = n_d exactly,
+    n_F - n_C = (n_d - 1) / V_d exactly, and n_g - n_F = P_gF (n_F - n_C) with P_gF on the
+    catalogs' normal line (`NORMAL_LINE`). vd = inf is non-dispersive (B = C = 0, n = n_d).
+    """
+    nd = jnp.asarray(nd)
+    vd = jnp.asarray(vd, nd.dtype)
+    finite = jnp.isfinite(vd)
+    inv_v = jnp.where(finite, 1 / jnp.where(finite, vd, 1), 0)
+    dfc = (nd - 1) * inv_v  # n_F - n_C
+    a, b = NORMAL_LINE
+    dgf = a * dfc + b * jnp.where(finite, nd - 1, 0)  # P_gF (n_F - n_C) = (a + b V_d) (n_F - n_C)
+    f2, c2, g2, d2 = (_inv2(w) for w in (F_LINE_NM, C_LINE_NM, G_LINE_NM, D_LINE_NM))
+    # [f2 - c2, f2^2 - c2^2; g2 - f2, g2^2 - f2^2] [B; C] = [dfc; dgf]
+    m11, m12, m21, m22 = f2 - c2, f2 * f2 - c2 * c2, g2 - f2, g2 * g2 - f2 * f2
+    det = m11 * m22 - m12 * m21
+    bb = (m22 * dfc - m12 * dgf) / det
+    cc = (m11 * dgf - m21 * dfc) / det
+    return nd - bb * d2 - cc * d2 * d2, bb, cc
+
+
+def ndvd_index(nd, vd, wavelength_nm) -> Array:
+    """Index at `wavelength_nm` of a glass known only by n_d and V_d (see `ndvd_coefficients`).
+
+    Measured against the 1609 catalog glasses, each modelled from its own stated n_d and
+    V_d, over 400-700 nm: median worst-case error 2.6e-4, 90th percentile 1.1e-3, largest
+    1.3e-2 (glasses far off the normal line, e.g. fluorophosphate crowns and KZFS short
+    flints); the two-term Cauchy fit of n_d and V_d alone does 3.6x worse at the median
+    (experiments/glass_models.py, figures/glass_models.md).
+    """
+    a, b, c = ndvd_coefficients(nd, vd)
+    w = _inv2(jnp.asarray(wavelength_nm, jnp.result_type(a)))
+    return a + b * w + c * w * w

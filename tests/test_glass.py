@@ -1,0 +1,287 @@
+"""Glass: catalog indices against the vendors' data, name matching, the n_d/V_d model, and
+dispersion carried through paraxial optics and real rays."""
+
+import math
+import pathlib
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+import yaml
+
+import jaxbokeh as jb
+from jaxbokeh.cli import main
+from jaxbokeh.glass import C_LINE_NM, D_LINE_NM, F_LINE_NM, coefficient_index, ndvd_index
+from jaxbokeh.io._glass_catalog import VENDORS, GlassError, _index, find_glass, glass_from_file
+
+pytest.importorskip("refractiveindex", reason="the glass catalogs ship in 'refractiveindex'")
+
+DATA = pathlib.Path(__file__).parent / "data"
+
+
+@pytest.fixture(scope="module")
+def catalog():
+    """Every glass of the six vendors that states n_d and V_d, with stacked coefficients."""
+    glasses = [glass_from_file(v, n, p) for v, lst in _index().items() for n, p in lst]
+    glasses = [g for g in glasses if g.nd is not None and g.vd is not None]
+    return glasses, np.array([g.coefficients for g in glasses])
+
+
+def test_n_bk7_at_the_d_f_and_c_lines():
+    g, how = find_glass("N-BK7")
+    assert (g.vendor, g.name) == ("SCHOTT", "N-BK7") and "exact" in how
+    for w, n in ((587.56, 1.51680), (486.13, 1.52238), (656.27, 1.51432)):
+        assert float(g.index(jnp.float64(w))) == pytest.approx(n, abs=1e-5)
+
+
+def test_schott_glasses_match_independent_sellmeier_data():
+    # 34 SCHOTT glasses transcribed separately (tests/data, from ../shared/glass)
+    data = yaml.safe_load((DATA / "schott_sellmeier_common.yaml").read_text())["glasses"]
+    assert len(data) == 34
+    for name, e in data.items():
+        g, _ = find_glass(f"SCHOTT:{name}")
+        lo, hi = e["wavelength_range_um"]
+        lam = np.linspace(max(lo, 0.36), min(hi, 1.0), 25)
+        b = np.array([e["B1"], e["B2"], e["B3"]])
+        c = np.array([e["C1"], e["C2"], e["C3"]])
+        l2 = lam[:, None] ** 2
+        want = np.sqrt(1 + np.sum(b * l2 / (l2 - c), axis=1))
+        got = np.asarray(g.index(jnp.asarray(lam * 1e3)))
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-13, err_msg=name)
+        assert float(g.index(jnp.float64(D_LINE_NM))) == pytest.approx(e["nd"], abs=1e-5)
+
+
+def test_every_catalog_glass_reproduces_its_stated_nd(catalog):
+    glasses, coeffs = catalog
+    vendors = np.array([g.vendor for g in glasses])
+    assert set(vendors) == set(VENDORS) and len(glasses) > 1500
+    err = np.abs(
+        np.asarray(coefficient_index(coeffs, jnp.float64(D_LINE_NM))) - [g.nd for g in glasses]
+    )
+    for v in VENDORS:
+        e = err[vendors == v]
+        if v == "SUMITA":  # 17 of its 176 formulas disagree with its own stated n_d by 1e-5..4e-5
+            assert np.mean(e <= 1e-5) > 0.85 and e.max() < 5e-5, v
+        else:
+            assert e.max() <= 1e-5, (v, e.max())
+    # the catalogs' Abbe numbers follow from their formulas (stated values are rounded)
+    nf, nc = (np.asarray(coefficient_index(coeffs, jnp.float64(w))) for w in (F_LINE_NM, C_LINE_NM))
+    nd = np.asarray(coefficient_index(coeffs, jnp.float64(D_LINE_NM)))
+    vd = (nd - 1) / (nf - nc)
+    assert np.median(np.abs(vd - [g.vd for g in glasses])) < 5e-3
+
+
+def test_ndvd_model_error_against_the_catalogs(catalog):
+    """The documented accuracy of the n_d/V_d model (README "Glass")."""
+    glasses, coeffs = catalog
+    w = np.arange(400.0, 701.0, 10.0)
+    truth = np.asarray(coefficient_index(coeffs[:, None, :], jnp.asarray(w)))
+    nd = np.array([g.nd for g in glasses])[:, None]
+    vd = np.array([g.vd for g in glasses])[:, None]
+    model = np.asarray(ndvd_index(jnp.asarray(nd), jnp.asarray(vd), jnp.asarray(w)))
+    rng = np.array([g.wavelength_range_nm for g in glasses])
+    inside = (w >= rng[:, :1]) & (w <= rng[:, 1:])
+    worst = np.where(inside, np.abs(model - truth), 0).max(axis=1)
+    assert np.median(worst) < 3e-4 and np.percentile(worst, 90) < 1.2e-3 and worst.max() < 1.5e-2
+    # better than the two-term Cauchy fit of the same two numbers
+    x, xd, xf, xc = ((1e3 / v) ** 2 for v in (w, D_LINE_NM, F_LINE_NM, C_LINE_NM))
+    cauchy = nd + (nd - 1) / vd / (xf - xc) * (x - xd)
+    worst_cauchy = np.where(inside, np.abs(cauchy - truth), 0).max(axis=1)
+    assert np.median(worst_cauchy) > 2.5 * np.median(worst)
+
+
+def test_index_is_differentiable_in_wavelength():
+    g, _ = find_glass("S-LAH66")
+    f = lambda w: coefficient_index(jnp.asarray(g.coefficients), w)  # noqa: E731
+    for w in (420.0, 550.0, 680.0):
+        h = 1e-3
+        fd = (f(jnp.float64(w + h)) - f(jnp.float64(w - h))) / (2 * h)
+        ad = jax.grad(f)(jnp.float64(w))
+        assert float(ad) < 0 and float(ad) == pytest.approx(float(fd), rel=1e-7)
+    dm = jax.grad(ndvd_index, 2)(jnp.float64(1.7725), jnp.float64(49.5), jnp.float64(550.0))
+    assert float(dm) < 0 and math.isfinite(float(dm))
+
+
+@pytest.mark.parametrize(
+    "query, want, rule",
+    [
+        ("N-BK7", "SCHOTT:N-BK7", "exact name"),
+        ("n bk 7", "SCHOTT:N-BK7", "exact name"),
+        ("S-LAH66", "OHARA:S-LAH66", "exact name"),
+        ("LAH66", "OHARA:LAH66", "exact name"),  # OHARA's older glass of that name
+        ("TAC8", "HOYA:TAC8", "exact name"),
+        ("L-TIM28_MOLD", "OHARA:L-TIM28", "name without its '_' qualifier"),
+        ("S-NSL33", "OHARA:NSL33", "name without vendor prefixes"),
+        ("OHARA:lah66", "OHARA:LAH66", "exact name"),
+        ("hoya:TAF1", "HOYA:TAF1", "exact name"),
+    ],
+)
+def test_name_matching_rule(query, want, rule):
+    g, how = find_glass(query)
+    assert f"{g.vendor}:{g.name}" == want and f"({rule})" in how
+
+
+def test_ties_are_broken_by_stated_nd_vd_or_catalog_order():
+    assert find_glass("SF11")[0].vendor == "SCHOTT"  # in SCHOTT and HIKARI: catalog order
+    assert find_glass("SF11", catalogs=("HIKARI", "SCHOTT"))[0].vendor == "HIKARI"
+    g, how = find_glass("BK7", nd=1.5168, vd=64.17)  # N-, P-, E-, J-, K-BK7: closest wins
+    assert (g.vendor, g.name) == ("SCHOTT", "N-BK7") and "closest nd/vd" in how
+    with pytest.raises(GlassError, match=r"'BK7' is ambiguous \(SCHOTT:N-BK7, SCHOTT:P-BK7\)"):
+        find_glass("BK7")
+
+
+def test_unknown_names_list_the_closest_catalog_names():
+    with pytest.raises(GlassError) as e:
+        find_glass("S-LAH99")  # newer than the 2017 catalogs
+    msg = str(e.value)
+    assert msg.startswith("unknown glass 'S-LAH99' in catalogs SCHOTT, OHARA")
+    assert "closest: OHARA:S-LAH97" in msg
+    with pytest.raises(GlassError, match=r"unknown catalog 'ACME'"):
+        find_glass("ACME:X1")
+    with pytest.raises(GlassError, match=r"unknown glass catalog\(s\) \['NOPE'\]"):
+        find_glass("N-BK7", catalogs=("NOPE",))
+
+
+# ----------------------------------------------------------------------------------------
+# glass in lens files
+
+
+def _singlet(material, **top):
+    s = [
+        {"radius": 50.0, "thickness": 5.0, "semi_diameter": 10.0, "material": material,
+         "stop": True},
+        {"radius": -50.0, "thickness": 47.0, "semi_diameter": 10.0, "material": None},
+    ]  # fmt: skip
+    return {"name": "singlet", "surfaces": s, **top}
+
+
+def _thick_lens_efl(n, r1=50.0, r2=-50.0, t=5.0):
+    return 1 / ((n - 1) * (1 / r1 - 1 / r2 + (n - 1) * t / (n * r1 * r2)))
+
+
+def test_catalog_dispersion_reaches_paraxial_data_and_real_rays():
+    p = jb.parse_prescription(_singlet({"glass": "N-BK7", "nd": 1.5168, "vd": 64.17}))
+    lens = jb.lens_from_prescription(p, jnp.float64)
+    g, _ = find_glass("N-BK7")
+    for w in (450.0, D_LINE_NM, 650.0):
+        n = float(g.index(jnp.float64(w)))
+        assert float(jb.paraxial(lens, w).efl) == pytest.approx(_thick_lens_efl(n), rel=1e-12)
+        # a near-axis ray crosses the axis at the paraxial focus of its own wavelength
+        px = jb.paraxial(lens, w)
+        o = jnp.asarray([[0.0, 1e-3, -1.0]])
+        d = jnp.asarray([[0.0, 0.0, 1.0]])
+        res = jb.trace(lens, jb.Rays(o, d, w, dtype=jnp.float64))
+        y, dy, dz = (
+            float(res.positions[0, 1]),
+            float(res.directions[0, 1]),
+            float(res.directions[0, 2]),
+        )
+        z_cross = float(res.positions[0, 2]) - y * dz / dy
+        assert z_cross == pytest.approx(float(lens.vertices[-1] + px.bfl), abs=1e-5)
+    # blue focuses shorter than red (normal dispersion)
+    assert float(jb.paraxial(lens, 450.0).bfl) < float(jb.paraxial(lens, 650.0).bfl)
+
+
+def test_image_position_gradient_with_respect_to_wavelength():
+    lens = jb.lens_from_prescription(
+        jb.parse_prescription(_singlet({"glass": "S-LAH66"})), jnp.float64
+    )
+    o = jnp.asarray([[0.0, 6.0, -1.0]])
+    d = jnp.asarray([[0.0, 0.0, 1.0]])
+    y = lambda w: jb.trace(lens, jb.Rays(o, d, w, dtype=jnp.float64)).positions[0, 1]  # noqa: E731
+    h = 1e-2
+    fd = (y(jnp.float64(550.0 + h)) - y(jnp.float64(550.0 - h))) / (2 * h)
+    assert float(jax.grad(y)(jnp.float64(550.0))) == pytest.approx(float(fd), rel=1e-6)
+
+
+def test_glass_source_is_a_per_lens_choice():
+    mat = {"glass": "S-LAH66", "nd": 1.7725, "vd": 49.5}
+    auto = jb.parse_prescription(_singlet(mat)).surfaces[0]
+    assert auto.catalog_glass == "OHARA:S-LAH66" and auto.dispersion is not None
+    model = jb.parse_prescription(_singlet(mat, glass_source="nd_vd")).surfaces[0]
+    assert model.catalog_glass is None and (model.nd, model.vd) == (1.7725, 49.5)
+    la = jb.lens_from_prescription(jb.parse_prescription(_singlet(mat)), jnp.float64)
+    lm = jb.lens_from_prescription(
+        jb.parse_prescription(_singlet(mat, glass_source="nd_vd")), jnp.float64
+    )
+    assert bool(la.catalog[0]) and not bool(lm.catalog[0])
+    assert float(lm.indices(D_LINE_NM)[0]) == 1.7725
+    assert float(la.indices(D_LINE_NM)[0]) == pytest.approx(1.772499, abs=2e-6)
+    # the builder can force the model (constant-index comparisons)
+    forced = jb.lens_from_prescription(jb.parse_prescription(_singlet(mat)), jnp.float64, False)
+    assert float(forced.indices(450.0)[0]) == float(lm.indices(450.0)[0])
+
+
+def test_unknown_glass_falls_back_with_a_note_or_errors_when_strict():
+    mat = {"glass": "S-LAH99", "nd": 2.001, "vd": 29.13}
+    p = jb.parse_prescription(_singlet(mat))
+    assert p.surfaces[0].catalog_glass is None and p.surfaces[0].nd == 2.001
+    assert "unknown glass 'S-LAH99'" in p.notes[0] and p.notes[0].endswith("using the stated nd/vd")
+    with pytest.raises(jb.PrescriptionError) as e:
+        jb.parse_prescription(_singlet(mat, glass_source="catalog"), source="x.yaml")
+    assert e.value.problems == [
+        "surfaces[0].material.glass: unknown glass 'S-LAH99' in catalogs SCHOTT, OHARA, HOYA, "
+        "HIKARI, CDGM, SUMITA; closest: OHARA:S-LAH97, OHARA:S-LAH96, OHARA:S-LAH95, "
+        "OHARA:S-LAH93, OHARA:S-LAH92, OHARA:S-LAH89, got 'S-LAH99'"
+    ]
+
+
+def test_a_name_that_contradicts_the_stated_nd_is_caught():
+    mat = {"glass": "N-BK7", "nd": 1.6, "vd": 60.0}  # a transcription slip
+    p = jb.parse_prescription(_singlet(mat))
+    assert p.surfaces[0].catalog_glass is None and "a different glass" in p.notes[0]
+    with pytest.raises(jb.PrescriptionError, match=r"SCHOTT:N-BK7 \(exact name\) has n_d 1.516800"):
+        jb.parse_prescription(_singlet(mat, glass_source="catalog"))
+
+
+def test_bad_glass_keys_name_the_key_and_value():
+    with pytest.raises(jb.PrescriptionError) as e:
+        jb.parse_prescription(_singlet(None, glass_source="vendor", glass_catalogs=["ACME"]))
+    assert e.value.problems == [
+        "glass_source: expected one of auto, catalog, nd_vd, got str 'vendor'",
+        "glass_catalogs: unknown catalog(s) ['ACME'] (known: SCHOTT, OHARA, HOYA, HIKARI, "
+        "CDGM, SUMITA)",
+    ]
+
+
+def test_glass_catalogs_restrict_and_order_the_lookup():
+    p = jb.parse_prescription(_singlet({"glass": "SF11"}, glass_catalogs=["HIKARI"]))
+    assert p.surfaces[0].catalog_glass == "HIKARI:SF11"
+    with pytest.raises(jb.PrescriptionError, match="unknown glass 'TAC8' in catalogs SCHOTT"):
+        jb.parse_prescription(_singlet({"glass": "TAC8"}, glass_catalogs=["SCHOTT"]))
+
+
+def test_convert_keeps_the_glass_choice(tmp_path):
+    path = tmp_path / "in.yaml"
+    path.write_text(yaml.safe_dump(_singlet({"glass": "TAC8"}, glass_source="catalog")))
+    assert main(["convert", str(path), str(tmp_path / "out.yaml")]) == 0
+    out = yaml.safe_load((tmp_path / "out.yaml").read_text())
+    assert out["glass_source"] == "catalog" and out["surfaces"][0]["material"]["glass"] == "TAC8"
+    again = jb.load_prescription(tmp_path / "out.yaml")
+    assert again.surfaces[0].catalog_glass == "HOYA:TAC8"
+
+
+# ----------------------------------------------------------------------------------------
+# the command
+
+
+def test_cli_glass_json(capsys):
+    import json
+
+    assert main(["glass", "N-BK7", "--wavelength-nm", "486.13", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["vendor"] == "SCHOTT" and out["n"] == pytest.approx(1.52238, abs=1e-5)
+    assert main(["glass", "TAC8", "--wavelength-nm", "587.56", "--wavelength-nm", "656.27"]) == 0
+    text = capsys.readouterr().out
+    assert "HOYA:TAC8" in text and "n(587.56 nm) = 1.72916" in text
+
+
+def test_cli_glass_errors(capsys):
+    assert main(["glass", "TAC9"]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("jaxbokeh: error: unknown glass 'TAC9'") and "closest: HOYA:TAC8" in err
+    assert main(["glass", "N-BK7", "--wavelength-nm", "-5"]) == 1
+    assert "--wavelength-nm must be > 0, got -5.0" in capsys.readouterr().err
+    assert main(["glass", "N-BK7", "--wavelength-nm", "3000", "--json"]) == 0
+    assert "outside the SCHOTT formula's range 300-2500 nm" in capsys.readouterr().err
