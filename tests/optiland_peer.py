@@ -2,8 +2,13 @@
 
 Written against Optiland 0.6.3's public API: `Optic.surfaces.add`, `IdealMaterial` (nd
 only, every wavelength), `RadialAperture` (semi-diameter), `RealRays`, and
-`SurfaceGroup.trace`. Rays are injected directly (no pupil sampling or ray aiming), so
-both tracers see bit-identical rays; first vertex at z = 0 in both frames.
+`SurfaceGroup.trace`, `Optic.paraxial` (`f2`, `F2`, `EPL`, `EPD`). Rays are injected
+directly (no pupil sampling or ray aiming), so both tracers see bit-identical rays; first
+vertex at z = 0 in both frames.
+
+Optiland's `even_asphere` sag is c r^2 / (1 + sqrt(1 - (1 + k) c^2 r^2))
++ sum_i coefficients[i] r^(2 i + 2): `coefficients[0]` is the r^2 term (checked by
+`test_optiland_asphere_convention` in tests/test_peer_validation.py).
 """
 
 from __future__ import annotations
@@ -13,7 +18,22 @@ import warnings
 
 import numpy as np
 
-__all__ = ["optiland_lens", "optiland_trace"]
+__all__ = [
+    "optiland_first_order",
+    "optiland_lens",
+    "optiland_rays",
+    "optiland_trace",
+    "unsupported",
+]
+
+
+def unsupported(p):
+    """Why this adapter cannot give Optiland the prescription as written (None if it can)."""
+    for i, s in enumerate(p.surfaces):
+        odd = [k for k, v in s.aspheric.items() if v != 0.0 and k % 2]
+        if odd:
+            return f"surface {i}: odd aspheric powers {odd} (the adapter builds even_asphere)"
+    return None
 
 
 def optiland_lens(p, tol=1e-12, max_iter=100):
@@ -54,6 +74,18 @@ def optiland_trace(p, origins, directions, op=None, record=True):
 
     With `record=False` Optiland keeps no per-surface state and `hits` is None.
     """
+    pos, _, _, hits, valid = optiland_rays(p, origins, directions, op, record)
+    return pos, hits, valid
+
+
+def optiland_rays(p, origins, directions, op=None, record=True):
+    """Trace rays through Optiland (float64 NumPy).
+
+    Returns (positions (N,3) at the image plane, direction cosines (N,3) there, optical
+    path (N,) from the origin to the image plane, hits (S,N,3) on every surface or None
+    with `record=False`, valid (N,)). Optiland keeps tracing vignetted rays (intensity 0):
+    `valid` is what survives.
+    """
     from optiland.rays import RealRays
 
     op = optiland_lens(p) if op is None else op
@@ -64,8 +96,35 @@ def optiland_trace(p, origins, directions, op=None, record=True):
         warnings.simplefilter("ignore")  # Optiland warns (NaN, TIR) about lost rays
         op.surfaces.trace(rays, record=record)
         pos = np.stack([rays.x, rays.y, rays.z], 1)
+        dirs = np.stack([rays.L, rays.M, rays.N], 1)
         valid = (rays.i > 0) & np.all(np.isfinite(pos), 1) & np.isfinite(rays.N)
+    opl = np.asarray(rays.opd, float)
     if not record:
-        return pos, None, valid
+        return pos, dirs, opl, None, valid
     hits = np.stack([np.asarray(getattr(op.surfaces, c)) for c in "xyz"], -1)
-    return pos, hits[1:-1], valid
+    return pos, dirs, opl, hits[1:-1], valid
+
+
+def optiland_first_order(p, op=None):
+    """Optiland's paraxial first-order data (mm), object at infinity, at the d-line.
+
+    Returns a dict: efl (`f2`), bfl (last vertex to the rear focus: `F2`, which Optiland
+    gives from the image surface, plus the last thickness), epl (entrance pupil from the
+    first vertex, + toward the image), epd (with the aperture floating by the stop's
+    diameter, `float_by_stop_size`).
+    """
+    op = optiland_lens(p) if op is None else op
+    op.set_aperture(
+        aperture_type="float_by_stop_size", value=2.0 * p.surfaces[p.stop_index].semi_diameter
+    )
+    op.fields.set_type("angle")
+    op.fields.add(y=0.0)
+    op.wavelengths.add(value=0.5875618, is_primary=True)
+    px = op.paraxial
+    out = {
+        "efl": px.f2(),
+        "bfl": px.F2() + p.surfaces[-1].thickness,
+        "epl": px.EPL(),
+        "epd": px.EPD(),
+    }
+    return {k: float(np.ravel(v)[0]) for k, v in out.items()}
