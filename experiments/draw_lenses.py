@@ -1,6 +1,10 @@
 """Lens drawings with meridional ray fans for the shipped lenses, into figures/lens_*.png.
 
 python experiments/draw_lenses.py [--config configs/draw_lenses.yaml]
+
+Each lens is drawn with its image plane at the paraxial focus for an object at infinity
+(`focus: false` in the config keeps the data sheet's image distance), at the field angles
+the config lists (default: `jaxbokeh.io._plot.default_fields`).
 """
 
 from __future__ import annotations
@@ -8,14 +12,10 @@ from __future__ import annotations
 import argparse
 import pathlib
 
-import matplotlib
+import yaml
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import yaml  # noqa: E402
-
-import jaxbokeh as jb  # noqa: E402
-from jaxbokeh.io._plot import draw_lens  # noqa: E402
+import jaxbokeh as jb
+from jaxbokeh.io._plot import lens_figure
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 
@@ -29,19 +29,11 @@ def main(argv=None):
     out.mkdir(parents=True, exist_ok=True)
     for item in cfg["lenses"]:
         lens = jb.load_lens(ROOT / "configs" / "lenses" / f"{item['name']}.yaml")
-        fields = item.get("fields_deg", [0.0])
-        fig, ax = plt.subplots(figsize=(10, 4.5))
-        draw_lens(ax, lens, fields, n_rays=cfg.get("rays", 11))
-        px = jb.paraxial(lens)
-        ax.set_title(
-            f"{lens.name}: EFL {float(px.efl):.2f} mm, F/{float(px.fno):.2f}; "
-            f"fields {', '.join(f'{f:g}' for f in fields)} deg (meridional fans, jaxbokeh.trace)",
-            fontsize=9,
-        )
+        if item.get("focus", True):
+            lens = jb.focus(lens)
+        fig = lens_figure(lens, item.get("fields_deg"), n_rays=cfg.get("rays", 11))
         path = out / f"lens_{item['name']}.png"
-        fig.tight_layout()
-        fig.savefig(path, dpi=130)
-        plt.close(fig)
+        fig.savefig(path, dpi=130, bbox_inches="tight")
         print(f"wrote {path}")
 
 

@@ -1,14 +1,16 @@
 """The `jaxbokeh` command: lens summaries and ray traces from the shell.
 
-jaxbokeh info LENS [--json]
+jaxbokeh info LENS [--json] [--object-distance MM]
 jaxbokeh trace LENS (--rays RAYS | --grid N [--field-deg F]) --out OUT.npz [--x64]
                [--wavelength-nm 587.56] [--focus] [--iterations K]
+jaxbokeh draw LENS -o FILE.png [--fields 0,10,20] [--rays N] [--x64] [--focus paraxial]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import pathlib
 import sys
 import time
@@ -21,7 +23,15 @@ DEFAULT_LENS = (
 )
 
 
-def _lens_summary(path: str, x64: bool, wavelength_nm: float) -> dict:
+def _finite(x) -> float | None:
+    """A float for JSON; None for an infinite value (e.g. an image or a pupil at infinity)."""
+    x = float(x) + 0.0  # no -0.0
+    return x if math.isfinite(x) else None
+
+
+def _lens_summary(
+    path: str, x64: bool, wavelength_nm: float, object_distance: float = math.inf
+) -> dict:
     import jax
 
     if x64:
@@ -34,7 +44,7 @@ def _lens_summary(path: str, x64: bool, wavelength_nm: float) -> dict:
 
     pres = load_prescription(path)  # read and validated once
     lens = lens_from_prescription(pres, jnp.float64 if x64 else jnp.float32)
-    px = paraxial(lens, wavelength_nm)
+    px = paraxial(lens, wavelength_nm, object_distance)
     asph = np.asarray(lens.aspheric)
     width = np.asarray(lens.proxy_hi - lens.proxy_lo)
     return {
@@ -52,6 +62,16 @@ def _lens_summary(path: str, x64: bool, wavelength_nm: float) -> dict:
         "entrance_pupil_z": float(px.entrance_pupil_z),
         "total_track": float(px.total_track),
         "image_distance": float(px.image_distance),
+        "ffl": _finite(px.ffl),
+        "front_principal_z": _finite(px.front_principal_z),
+        "rear_principal_z": _finite(px.rear_principal_z),
+        "exit_pupil_z": _finite(px.exit_pupil_z),
+        "exit_pupil_from_last_vertex": _finite(px.exit_pupil_from_last_vertex),
+        "xpd": _finite(px.xpd),
+        "object_distance": _finite(px.object_distance),
+        "paraxial_image_distance": _finite(px.paraxial_image_distance),
+        "magnification": _finite(px.magnification),
+        "working_fno": _finite(px.working_fno),
         "proxy_bracket_width_mm": {str(int(i)): float(width[i]) for i in np.nonzero(asph)[0]},
         "load_notes": list(pres.notes),
         "reference": pres.metadata.get("reference"),
@@ -59,7 +79,13 @@ def _lens_summary(path: str, x64: bool, wavelength_nm: float) -> dict:
 
 
 def _cmd_info(args) -> int:
-    s = _lens_summary(args.lens, args.x64, args.wavelength_nm)
+    if not args.object_distance > 0:
+        print(
+            f"jaxbokeh info: --object-distance must be > 0 mm (or inf), got {args.object_distance}",
+            file=sys.stderr,
+        )
+        return 2
+    s = _lens_summary(args.lens, args.x64, args.wavelength_nm, args.object_distance)
     if args.json:
         print(json.dumps(s, indent=2, default=str))
         return 0
@@ -74,6 +100,7 @@ def _cmd_info(args) -> int:
     )
     print(f"  entrance pupil: diameter {s['epd']:.4f} mm at z = {s['entrance_pupil_z']:.4f} mm")
     print(f"  total track {s['total_track']:.4f} mm, image distance {s['image_distance']:.4f} mm")
+    _print_first_order(s)
     ref = s["reference"] if isinstance(s["reference"], dict) else {}
     stated = []
     if isinstance(ref.get("efl"), int | float):
@@ -88,6 +115,34 @@ def _cmd_info(args) -> int:
     for n in s["load_notes"]:
         print(f"  note: {n}")
     return 0
+
+
+def _mm(x) -> str:
+    return "inf" if x is None else f"{x:.4f} mm"
+
+
+def _print_first_order(s: dict) -> None:
+    print(
+        f"  front focal point z = {_mm(s['ffl'])} (FFL), principal points z = "
+        f"{_mm(s['front_principal_z'])} and {_mm(s['rear_principal_z'])}"
+    )
+    xpd = "inf" if s["xpd"] is None else f"{s['xpd']:.4f} mm"
+    print(
+        f"  exit pupil: diameter {xpd} at z = {_mm(s['exit_pupil_z'])} "
+        f"({_mm(s['exit_pupil_from_last_vertex'])} from the last vertex)"
+    )
+    obj = (
+        "infinity"
+        if s["object_distance"] is None
+        else f"{s['object_distance']:g} mm before the first vertex"
+    )
+    m = "inf" if s["magnification"] is None else f"{s['magnification']:.6g}"
+    wf = "inf" if s["working_fno"] is None else f"{s['working_fno']:.3f}"
+    print(
+        f"  object at {obj}: paraxial image "
+        f"{_mm(s['paraxial_image_distance'])} after the last vertex, magnification {m}, "
+        f"working F/{wf}"
+    )
 
 
 def _cmd_trace(args) -> int:
@@ -167,6 +222,54 @@ def _cmd_trace(args) -> int:
     return 0
 
 
+def _parse_fields(text: str) -> tuple[float, ...]:
+    try:
+        fields = tuple(float(f) for f in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated angles in degrees, e.g. 0,10,20; got {text!r}"
+        ) from None
+    if not all(math.isfinite(f) and abs(f) < 90 for f in fields):
+        raise argparse.ArgumentTypeError(f"field angles must lie within (-90, 90) deg: {text!r}")
+    return fields
+
+
+def _cmd_draw(args) -> int:
+    out = pathlib.Path(args.out)
+    if out.suffix.lower() != ".png":
+        print(f"jaxbokeh draw: -o must name a .png file, got {args.out!r}", file=sys.stderr)
+        return 2
+    if args.rays < 1:
+        print(f"jaxbokeh draw: --rays must be >= 1, got {args.rays}", file=sys.stderr)
+        return 2
+    import jax
+
+    if args.x64:
+        jax.config.update("jax_enable_x64", True)
+    import jax.numpy as jnp
+
+    from jaxbokeh.io import load_lens
+    from jaxbokeh.io._plot import MatplotlibMissing, lens_figure
+    from jaxbokeh.trace import focus
+
+    lens = load_lens(args.lens, jnp.float64 if args.x64 else jnp.float32)
+    if args.focus != "none":
+        lens = focus(lens, method=args.focus)
+    try:
+        fig = lens_figure(lens, args.fields, n_rays=args.rays)
+    except MatplotlibMissing as e:
+        print(f"jaxbokeh: error: {e}", file=sys.stderr)
+        return 1
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(out, dpi=args.dpi, bbox_inches="tight")
+    except OSError as e:
+        print(f"jaxbokeh: error: cannot write {out}: {e.strerror or e}", file=sys.stderr)
+        return 1
+    print(f"wrote {out} (image plane {float(lens.thickness[-1]):.4f} mm after the last vertex)")
+    return 0
+
+
 def _cmd_convert(args) -> int:
     import yaml
 
@@ -197,6 +300,13 @@ def _parser() -> argparse.ArgumentParser:
     )
     info.add_argument("--x64", action="store_true", help="compute in float64")
     info.add_argument("--wavelength-nm", type=float, default=587.5618)
+    info.add_argument(
+        "--object-distance",
+        type=float,
+        default=math.inf,
+        metavar="MM",
+        help="object distance before the first vertex in mm (default inf)",
+    )
     info.set_defaults(func=_cmd_info)
     tr = sub.add_parser("trace", help="trace rays to the image plane and save them (.npz)")
     tr.add_argument("lens", help="lens file: YAML or Zemax .zmx")
@@ -221,6 +331,27 @@ def _parser() -> argparse.ArgumentParser:
         "--illinois", action="store_true", help="use the Illinois false-position variant"
     )
     tr.set_defaults(func=_cmd_trace)
+    dr = sub.add_parser("draw", help="lens cross-section with meridional ray fans (.png)")
+    dr.add_argument("lens", help="lens file: YAML or Zemax .zmx")
+    dr.add_argument("-o", "--out", required=True, help="output .png")
+    dr.add_argument(
+        "--fields",
+        type=_parse_fields,
+        default=None,
+        help="field angles in degrees, e.g. 0,10,20 (default: 0, 1/2 and 1 x a paraxial "
+        "estimate of the half field from the clear apertures)",
+    )
+    dr.add_argument("--rays", type=int, default=11, help="rays per meridional fan")
+    dr.add_argument("--x64", action="store_true", help="trace in float64 (default float32)")
+    dr.add_argument(
+        "--focus",
+        choices=("paraxial", "rms", "none"),
+        default="paraxial",
+        help="image plane at the paraxial or best-RMS focus (object at infinity), or none: "
+        "the data sheet's image distance (default paraxial)",
+    )
+    dr.add_argument("--dpi", type=int, default=130)
+    dr.set_defaults(func=_cmd_draw)
     cv = sub.add_parser("convert", help="write a lens (.zmx or .yaml) as our YAML data sheet")
     cv.add_argument("lens", help="input lens: Zemax .zmx (UTF-16 or UTF-8) or YAML")
     cv.add_argument("out", help="output .yaml")

@@ -1,4 +1,4 @@
-"""The `jaxbokeh` command: `info` (paraxial data as JSON) and `trace` (rays to .npz).
+"""The `jaxbokeh` command: `info` (paraxial data as JSON), `trace` (rays to .npz), `draw`.
 
 Run in-process through `jaxbokeh.cli.main` (fast); one test runs the installed console
 script. `--x64` flips jax's global x64 flag in-process; tests/conftest.py already enables
@@ -8,6 +8,7 @@ x64 for the whole session, so that is harmless here.
 from __future__ import annotations
 
 import json
+import math
 import os
 import pathlib
 import subprocess
@@ -119,6 +120,51 @@ def test_info_text(capsys, tmp_path):
     assert "note: image_distance 100.0 replaces the last surface's thickness" in out
 
 
+FIRST_ORDER = (
+    "ffl",
+    "front_principal_z",
+    "rear_principal_z",
+    "exit_pupil_z",
+    "exit_pupil_from_last_vertex",
+    "xpd",
+    "paraxial_image_distance",
+    "magnification",
+    "working_fno",
+)
+
+
+@pytest.mark.parametrize("distance", [None, 350.0])
+def test_info_json_first_order_data(capsys, distance):
+    extra = [] if distance is None else ["--object-distance", distance]
+    s = _info(capsys, SPHERICAL, "--x64", *extra)
+    lens = jaxbokeh.load_lens(SPHERICAL, jnp.float64)
+    px = jaxbokeh.paraxial(lens, object_distance=math.inf if distance is None else distance)
+    for key in FIRST_ORDER:
+        assert s[key] == pytest.approx(float(getattr(px, key)), rel=1e-12, abs=1e-12), key
+    assert s["object_distance"] == distance  # null: at infinity
+    if distance is None:
+        assert s["magnification"] == 0.0 and s["paraxial_image_distance"] == s["bfl"]
+        assert s["working_fno"] == pytest.approx(s["fno"], rel=1e-12)
+    else:
+        assert s["magnification"] < 0 and s["paraxial_image_distance"] > s["bfl"]
+
+
+def test_info_text_first_order(capsys):
+    assert main(["info", str(SPHERICAL), "--x64", "--object-distance", "350"]) == 0
+    out = capsys.readouterr().out
+    s = _info(capsys, SPHERICAL, "--x64", "--object-distance", 350)
+    assert f"front focal point z = {s['ffl']:.4f} mm (FFL)" in out
+    assert f"exit pupil: diameter {s['xpd']:.4f} mm at z = {s['exit_pupil_z']:.4f} mm" in out
+    assert "object at 350 mm before the first vertex: paraxial image " in out
+    assert f"magnification {s['magnification']:.6g}, working F/{s['working_fno']:.3f}" in out
+
+
+@pytest.mark.parametrize("value", ["0", "-5", "nan"])
+def test_info_bad_object_distance(capsys, value):
+    assert main(["info", str(SPHERICAL), "--object-distance", value]) == 2
+    assert "--object-distance must be > 0 mm" in capsys.readouterr().err
+
+
 # ----------------------------------------------------------------------------------------
 # trace
 
@@ -179,6 +225,64 @@ def test_trace_x64(capsys, tmp_path):
     np.testing.assert_array_equal(res["origins"], o)  # float64 all the way
     # near focus, the paraxial-zone rays converge (spherical aberration is small at 0.3 EPD)
     assert np.max(np.hypot(res["positions"][:, 0], res["positions"][:, 1])) < 0.5
+
+
+# ----------------------------------------------------------------------------------------
+# draw
+
+
+def test_draw_writes_a_png(capsys, tmp_path):
+    pytest.importorskip("matplotlib", reason="draw needs matplotlib (the dev extra)")
+    out = tmp_path / "sub" / "lens.png"
+    lens = LENSES / "planoconvex_hyperboloid.yaml"
+    assert main(["draw", str(lens), "-o", str(out), "--fields", "0,3", "--rays", "5"]) == 0
+    assert f"wrote {out} (image plane 50.0000 mm after the last vertex)" in capsys.readouterr().out
+    data = out.read_bytes()
+    assert data.startswith(b"\x89PNG\r\n\x1a\n") and len(data) > 10_000
+
+
+def test_draw_bad_lens_one_error(capsys, tmp_path):
+    out = tmp_path / "lens.png"
+    path = _bad_lens(tmp_path)
+    assert main(["draw", str(path), "-o", str(out)]) == 1
+    _, err = capsys.readouterr()
+    assert err.count("jaxbokeh: error:") == 1 and "Traceback" not in err
+    assert f"{path}: surfaces[1].conic: expected a number, got str 'abc'" in err
+    assert main(["draw", str(tmp_path / "nope.yaml"), "-o", str(out)]) == 1
+    assert f"{tmp_path / 'nope.yaml'}: cannot read file" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_draw_without_matplotlib_says_so(capsys, tmp_path, monkeypatch):
+    for name in [m for m in sys.modules if m == "matplotlib" or m.startswith("matplotlib.")]:
+        monkeypatch.delitem(sys.modules, name)
+    monkeypatch.setitem(sys.modules, "matplotlib", None)  # import matplotlib -> ImportError
+    out = tmp_path / "lens.png"
+    assert main(["draw", str(SPHERICAL), "-o", str(out), "--fields", "0"]) == 1
+    err = capsys.readouterr().err
+    assert "jaxbokeh: error: drawing needs matplotlib, which is not installed" in err
+    assert "pip install" in err and not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("extra", "fragment"),
+    [
+        (["-o", "lens.jpg"], "-o must name a .png file"),
+        (["-o", "lens.png", "--rays", "0"], "--rays must be >= 1"),
+    ],
+)
+def test_draw_usage_errors(capsys, tmp_path, extra, fragment):
+    extra = [str(tmp_path / e) if e.startswith("lens.") else e for e in extra]
+    assert main(["draw", str(SPHERICAL), *extra]) == 2
+    assert fragment in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_draw_bad_fields_is_an_argparse_error(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["draw", str(SPHERICAL), "-o", "x.png", "--fields", "0,ten"])
+    assert info.value.code == 2
+    assert "expected comma-separated angles in degrees" in capsys.readouterr().err
 
 
 # ----------------------------------------------------------------------------------------
