@@ -4,6 +4,7 @@ image planes (float64)."""
 
 import math
 
+import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -11,11 +12,17 @@ from conftest import LENS_DIR
 
 import jaxbokeh as jb
 
-N_BK7 = 1.5168
-
 
 def _load(name):
     return jb.load_lens(LENS_DIR / f"{name}.yaml", jnp.float64)
+
+
+def _glass_index(lens):
+    """The d-line index of the lens's one glass (N-BK7, n_d = 1.5168 to 1e-7)."""
+    n = np.asarray(lens.indices(jb.lens.D_LINE_NM))
+    glass = n[n > 1]
+    assert glass.size == 1 and abs(glass[0] - 1.5168) < 1e-6
+    return float(glass[0])
 
 
 def _rms(res):
@@ -27,7 +34,11 @@ def _rms(res):
 
 def test_hyperboloid_best_rms_focus_is_the_paraxial_focus():
     lens = _load("planoconvex_hyperboloid")
-    focal = 25.84 / (N_BK7 - 1)  # |R| / (n - 1) behind the exit vertex
+    n = _glass_index(lens)
+    # the data sheet's k = -1.5168^2; the catalog index differs by 3e-8: use k = -n^2 exactly
+    assert not bool(lens.aspheric[1])  # a pure conic: closed-form hits, no proxies to rebuild
+    lens = eqx.tree_at(lambda l: l.conic, lens, lens.conic.at[1].set(-(n**2)))
+    focal = 25.84 / (n - 1)  # |R| / (n - 1) behind the exit vertex
     best = jb.best_focus(lens, n=41)
     assert int(best.rays) > 1000
     np.testing.assert_allclose(float(best.paraxial_image_distance), focal, rtol=1e-14)
@@ -80,7 +91,7 @@ def test_spherical_singlet_best_focus_beats_a_brute_force_scan(object_distance, 
 
 def test_finite_object_paraxial_focus_satisfies_the_gaussian_formula():
     lens = _load("singlet_biconvex_spherical")  # stop at z = 0, lens vertex at z = 2 mm
-    r1, r2, t, n, z1 = 50.0, -50.0, 5.0, N_BK7, 2.0
+    r1, r2, t, n, z1 = 50.0, -50.0, 5.0, _glass_index(lens), 2.0
     f = 1 / ((n - 1) * (1 / r1 - 1 / r2 + (n - 1) * t / (n * r1 * r2)))
     z_h = z1 - f * (n - 1) * t / (n * r2)
     z_h2 = z1 + t - f * (n - 1) * t / (n * r1)
