@@ -285,3 +285,35 @@ def test_cli_glass_errors(capsys):
     assert "--wavelength-nm must be > 0, got -5.0" in capsys.readouterr().err
     assert main(["glass", "N-BK7", "--wavelength-nm", "3000", "--json"]) == 0
     assert "outside the SCHOTT formula's range 300-2500 nm" in capsys.readouterr().err
+
+
+def test_per_ray_wavelengths_equal_monochromatic_traces(lens_dir):
+    """Spectral rays (one wavelength per ray, evaluated per ray and surface) against one
+    monochromatic trace per wavelength (indices evaluated once), catalog glasses."""
+    lens = jb.load_lens(lens_dir / "sony_fe55_f1.8_za_US20150092100_ex1.yaml", jnp.float64)
+    assert int(lens.catalog.sum()) == 8
+    mono = jb.collimated_grid(lens, 9, 8.0, dtype=jnp.float64)
+    waves = np.array([450.0, 550.0, 650.0])
+    w = jnp.asarray(np.resize(waves, mono.count))  # 81 rays: pads inside the tracer's chunk
+    spectral = jb.Rays(mono.origins, mono.directions, w)
+    assert not spectral.monochromatic and mono.monochromatic
+    res = jb.trace(lens, spectral, chunk=32)
+    for lam in waves:
+        sel = np.asarray(w) == lam
+        ref = jb.trace(lens, jb.Rays(mono.origins, mono.directions, lam))
+        np.testing.assert_array_equal(np.asarray(res.status)[sel], np.asarray(ref.status)[sel])
+        np.testing.assert_allclose(
+            np.asarray(res.positions)[sel], np.asarray(ref.positions)[sel], rtol=0, atol=1e-12
+        )
+    ok = np.asarray(res.valid)
+    assert ok.sum() > 30
+    # lateral colour: the same pupil ray lands at different heights for blue and red
+    y = np.asarray(res.positions[:, 1])
+
+    def loss(w):
+        r = jb.trace(lens, jb.Rays(mono.origins, mono.directions, w), chunk=32)
+        return jnp.sum(jnp.where(r.valid, r.positions[:, 1], 0.0))
+
+    g = np.asarray(jax.grad(loss)(w))
+    assert np.all(np.isfinite(g)) and np.any(g[ok] != 0)
+    assert np.ptp(y[ok]) > 0

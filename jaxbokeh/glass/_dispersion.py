@@ -29,6 +29,8 @@ __all__ = [
     "coefficient_index",
     "ndvd_index",
     "ndvd_coefficients",
+    "wavelength_basis",
+    "basis_index",
 ]
 
 D_LINE_NM = 587.5618  # helium d
@@ -43,6 +45,26 @@ NUM_COEFFICIENTS = 1 + 3 + 3 + len(POWERS)
 def constant_coefficients(n: float) -> list[float]:
     """The 15 coefficients of a medium with the same index `n` at every wavelength."""
     return [n * n] + [0.0] * (NUM_COEFFICIENTS - 1)
+
+
+def wavelength_basis(wavelength_nm) -> tuple[Array, Array]:
+    """x = lambda^2 (um^2) and the powers x^k, k in `POWERS`, stacked on a last axis."""
+    x = (jnp.asarray(wavelength_nm) * 1e-3) ** 2
+    ix = 1 / x
+    ix2 = ix * ix
+    return x, jnp.stack([x * x, x, ix, ix2, ix2 * ix, ix2 * ix2, ix2 * ix2 * ix, ix2**3], -1)
+
+
+def basis_index(coefficients, x, powers) -> Array:
+    """`coefficient_index` from a precomputed `wavelength_basis` (one set of coefficients
+    against many wavelengths, as in the tracer's per-surface step)."""
+    c = coefficients
+    sell = 0
+    for i in range(3):
+        den = x - c[..., 4 + i]
+        sell = sell + c[..., 1 + i] * x / jnp.where(den == 0, 1, den)
+    n2 = c[..., 0] + sell + jnp.sum(c[..., 7:] * powers, axis=-1)
+    return jnp.sqrt(jnp.maximum(n2, 1e-6))
 
 
 def coefficient_index(coefficients: Float[ArrayLike, "... 15"], wavelength_nm) -> Array:

@@ -12,11 +12,15 @@ __all__ = ["Rays", "TraceResult"]
 
 
 class Rays(eqx.Module):
-    """Rays: origins (mm), directions (need not be unit length), wavelengths (nm)."""
+    """Rays: origins (mm), directions (need not be unit length), wavelengths (nm).
+
+    `wavelength` is one scalar shared by every ray (monochromatic: the tracer evaluates
+    each medium's index once) or one value per ray (spectral: per ray and surface).
+    """
 
     origins: Float[Array, "rays 3"]
     directions: Float[Array, "rays 3"]
-    wavelength: Float[Array, " rays"]
+    wavelength: Float[Array, ""] | Float[Array, " rays"]
 
     def __init__(self, origins, directions, wavelength=D_LINE_NM, dtype=None):
         o = jnp.asarray(origins, dtype)
@@ -28,11 +32,25 @@ class Rays(eqx.Module):
             raise ValueError(f"directions must have shape {o.shape}, got {d.shape}")
         self.origins = o
         self.directions = d
-        self.wavelength = jnp.broadcast_to(jnp.asarray(wavelength, dtype), o.shape[:1])
+        w = jnp.asarray(wavelength, dtype)
+        if w.ndim > 1 or (w.ndim == 1 and w.shape[0] != o.shape[0]):
+            raise ValueError(
+                f"wavelength must be a scalar or have shape ({o.shape[0]},), got {w.shape}"
+            )
+        self.wavelength = w
 
     @property
     def count(self) -> int:
         return self.origins.shape[0]
+
+    @property
+    def monochromatic(self) -> bool:
+        return self.wavelength.ndim == 0
+
+    @property
+    def wavelengths(self) -> Float[Array, " rays"]:
+        """The wavelength of every ray (nm)."""
+        return jnp.broadcast_to(self.wavelength, self.origins.shape[:1])
 
 
 class TraceResult(eqx.Module):

@@ -22,6 +22,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax.sharding import Mesh, PartitionSpec as P
 
+from jaxbokeh.glass._dispersion import basis_index, ndvd_coefficients, wavelength_basis
 from jaxbokeh.lens._system import LensSystem
 from jaxbokeh.solvers._false_position import AbstractBracketSolver, FalsePosition
 from jaxbokeh.trace import _status as st
@@ -65,10 +66,17 @@ def _hit(o, d, surf, solver, tol, implicit):
     return jax.lax.cond(asph, iterative, closed_form, None)
 
 
-def _step(solver, tol, record, implicit, carry, surf):
+def _step(solver, tol, record, implicit, basis, carry, surf):
     # fail = status + 8 (surface + 1) of the first failure, 0 while the ray is alive
-    x, y, z, dx, dy, dz, opl, fail, index = carry
-    c, k, even, odd, pc, plo, phi, asph, sd, t_prev, n1, n2, vertex = surf
+    x, y, z, dx, dy, dz, opl, fail, index, n1 = carry
+    c, k, even, odd, pc, plo, phi, asph, sd, t_prev, medium, vertex = surf
+    if basis is None:  # monochromatic: the index after the surface, evaluated once
+        n2 = medium
+    else:  # per ray: catalog formula or the n_d/V_d model n = a + b / lambda^2 + c / lambda^4
+        glass, cat, model = medium
+        lam2, inv, powers = basis
+        n_model = model[0] + (model[1] + model[2] * inv) * inv
+        n2 = jnp.where(cat, basis_index(glass, lam2, powers), n_model)
     z = z - t_prev
     o, d = (x, y, z), (dx, dy, dz)
     t, g, code = _hit(o, d, (c, k, even, odd, pc, plo, phi, asph), solver, tol, implicit)
@@ -93,14 +101,15 @@ def _step(solver, tol, record, implicit, carry, surf):
         opl + jnp.where(alive, n1 * t, 0),
         jnp.where((fail == 0) & (code != st.OK), code + 8 * (index + 1), fail),
         index + 1,
+        jnp.where(alive, n2, n1),
     )
     rec = jnp.stack([out[0], out[1], out[2] + vertex], -1) if record else None
     return out, rec
 
 
-def _to_chunks(a, nchunks, chunk):
+def _to_chunks(a, nchunks, chunk, mode="constant"):
     pad = nchunks * chunk - a.shape[0]
-    a = jnp.pad(a, [(0, pad)] + [(0, 0)] * (a.ndim - 1))
+    a = jnp.pad(a, [(0, pad)] + [(0, 0)] * (a.ndim - 1), mode=mode)
     return a.reshape((nchunks, chunk) + a.shape[1:])
 
 
@@ -111,9 +120,14 @@ def _normalized(v):
 
 
 def _trace_chunk(lens, origins, d, lam, status, solver, tolerance, record_path, options):
+    """One chunk of rays; `lam` is a scalar (monochromatic) or one wavelength per ray."""
     dtype = origins.dtype
-    n_after = lens.indices(lam).T  # (surfaces, rays): medium after each surface
-    n_before = jnp.concatenate([jnp.broadcast_to(lens.object_index, lam.shape)[None], n_after[:-1]])
+    if lam.ndim == 0:
+        basis, medium = None, lens.indices(lam)
+    else:
+        lam2, powers = wavelength_basis(lam)
+        basis = (lam2, 1 / lam2, powers)
+        medium = (lens.glass, lens.catalog, jnp.stack(ndvd_coefficients(lens.nd, lens.vd), -1))
     nrays = origins.shape[0]
     carry = (
         origins[:, 0],
@@ -125,21 +139,20 @@ def _trace_chunk(lens, origins, d, lam, status, solver, tolerance, record_path, 
         jnp.zeros((nrays,), dtype),
         status,
         jnp.int32(0),
+        jnp.broadcast_to(lens.object_index, (nrays,)),
     )
     zero = jnp.zeros((1,), dtype)
     t_prev = jnp.concatenate([zero, lens.thickness[:-1]])
     xs = (
         lens.curvature, lens.conic, lens.even, lens.odd, lens.proxy_curvature, lens.proxy_lo,
-        lens.proxy_hi, lens.aspheric, lens.semi_diameter, t_prev, n_before, n_after,
-        lens.vertices,
+        lens.proxy_hi, lens.aspheric, lens.semi_diameter, t_prev, medium, lens.vertices,
     )  # fmt: skip
     implicit, remat, unroll = options
-    step = lambda cr, s: _step(solver, tolerance, record_path, implicit, cr, s)  # noqa: E731
+    step = lambda cr, s: _step(solver, tolerance, record_path, implicit, basis, cr, s)  # noqa: E731
     if remat:  # recompute the step in the backward pass instead of storing its residuals
         step = jax.checkpoint(step)
     carry, path = jax.lax.scan(step, carry, xs, unroll=unroll)
-    x, y, z, dx, dy, dz, opl, fail, _ = carry
-    n_last = n_after[-1]
+    x, y, z, dx, dy, dz, opl, fail, _, n_last = carry
     # to the image plane (flat, unvignetted)
     z = z - lens.thickness[-1]
     ok = dz > 0
@@ -204,11 +217,23 @@ def trace(
     ndev = jax.local_device_count() if nrays >= 2 * chunk else 1
     chunk = max(1, min(chunk, -(-nrays // ndev)))
     nchunks = -(-nrays // (chunk * ndev)) * ndev
-    args = tuple(_to_chunks(a, nchunks, chunk) for a in (rays.origins, d, rays.wavelength, status))
+    per_ray = (rays.origins, d, status) + (() if rays.monochromatic else (rays.wavelength,))
+    # padding rays have zero directions (status MISSED) and a real wavelength (no 1/0)
+    args = tuple(
+        _to_chunks(a, nchunks, chunk, "edge" if i == 3 else "constant")
+        for i, a in enumerate(per_ray)
+    )
+    shared = (lens, rays.wavelength if rays.monochromatic else None)
 
-    def run(lens, args):
+    def run(shared, args):
+        lens, lam = shared
         options = (implicit_gradient, checkpoint, unroll)
-        fn = lambda a: _trace_chunk(lens, *a, solver, tolerance, record_path, options)  # noqa: E731
+
+        def fn(a):
+            o, dd, s0 = a[:3]
+            w = lam if lam is not None else a[3]
+            return _trace_chunk(lens, o, dd, w, s0, solver, tolerance, record_path, options)
+
         return jax.lax.map(fn, args)
 
     if ndev > 1:  # one shard of chunks per device (XLA:CPU runs a kernel on one core)
@@ -216,7 +241,7 @@ def trace(
         run = jax.shard_map(
             run, mesh=mesh, in_specs=(P(), P("rays")), out_specs=P("rays"), check_vma=False
         )
-    outs = run(lens, args)
+    outs = run(shared, args)
     positions, directions, status, where_failed, opl = (
         a.reshape((nchunks * chunk,) + a.shape[2:])[:nrays] for a in outs[:5]
     )
