@@ -122,6 +122,10 @@ def _normalized(v):
 def _trace_chunk(lens, origins, d, lam, status, solver, tolerance, record_path, options):
     """One chunk of rays; `lam` is a scalar (monochromatic) or one wavelength per ray."""
     dtype = origins.dtype
+    # rays without a direction (user zeros, chunk padding) are MISSED from the start; give
+    # them the axis direction so that nothing computed for them is inf or NaN (gradients)
+    empty = jnp.all(d == 0, axis=-1, keepdims=True)
+    d = jnp.where(empty, jnp.asarray([0.0, 0.0, 1.0], dtype), d)
     if lam.ndim == 0:
         basis, medium = None, lens.indices(lam)
     else:
