@@ -317,3 +317,17 @@ def test_per_ray_wavelengths_equal_monochromatic_traces(lens_dir):
     g = np.asarray(jax.grad(loss)(w))
     assert np.all(np.isfinite(g)) and np.any(g[ok] != 0)
     assert np.ptp(y[ok]) > 0
+
+
+def test_fallback_numbers_give_way_to_a_resolved_name():
+    # Zemax GLAS semantics (`fallback: true`, written by the .zmx importer)
+    p = jb.parse_prescription(_singlet({"glass": "N-BK7", "nd": 1.5, "vd": 40.0, "fallback": True}))
+    s = p.surfaces[0]
+    assert s.catalog_glass == "SCHOTT:N-BK7" and s.nd == pytest.approx(1.5168, abs=1e-6)
+    assert p.notes == ()
+    q = jb.parse_prescription(
+        _singlet({"glass": "NOPE-1", "nd": 1.5, "vd": 40.0, "fallback": True})
+    )
+    assert q.surfaces[0].catalog_glass is None and q.surfaces[0].nd == 1.5
+    with pytest.raises(jb.PrescriptionError, match=r"fallback: expected true or false, got str"):
+        jb.parse_prescription(_singlet({"glass": "N-BK7", "nd": 1.5, "fallback": "yes"}))

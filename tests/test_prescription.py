@@ -326,7 +326,7 @@ CASES = [
     (
         "material-unknown-key",
         _set(0, material={"nd": 1.5, "ne": 1.51}),
-        "surfaces[0].material.ne: unknown material key (allowed: nd, vd, glass)",
+        "surfaces[0].material.ne: unknown material key (allowed: nd, vd, glass, fallback)",
     ),
     (
         "empty-surfaces",
@@ -520,7 +520,8 @@ def test_yaml_merge_keys_are_not_duplicates(tmp_path):
     )
     e = _error(_write(tmp_path, text))  # only the unknown top-level key 'common'
     assert e.problems == [
-        "common: unknown top-level key (allowed: glass_catalogs, glass_source, image_distance, name, object_index, surfaces)"
+        "common: unknown top-level key (allowed: glass_catalogs, glass_source, "
+        "image_distance, name, object_index, surfaces)"
     ]
 
 

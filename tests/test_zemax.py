@@ -66,7 +66,9 @@ def test_evenasph_parm_convention_and_glass_fallback(tmp_path):
     s = p.surfaces[1]
     assert s.radius == pytest.approx(50.0) and s.conic == -0.8
     assert s.aspheric == pytest.approx({4: -1.5e-6, 6: 2e-9})  # PARM 2 -> r^4, PARM 3 -> r^6
-    assert (s.nd, s.vd, s.glass) == (1.5168, pytest.approx(64.167), "N-BK7")
+    # the GLAS fallback (1.5168, 64.167) gives way to the SCHOTT catalog's N-BK7
+    assert (s.glass, s.catalog_glass, s.fallback_nd_vd) == ("N-BK7", "SCHOTT:N-BK7", True)
+    assert s.nd == pytest.approx(1.5168, abs=1e-6) and s.vd == 64.17
     assert p.surfaces[2].thickness == 47.5  # the image distance
 
 
@@ -103,9 +105,10 @@ def test_zmx_traces_like_the_equivalent_yaml(tmp_path, lens_dir):
     assert main(["convert", str(zmx), str(tmp_path / "lens.yaml")]) == 0
     data = yaml.safe_load((tmp_path / "lens.yaml").read_text())
     assert data["surfaces"][1]["material"] == {
-        "nd": 1.5168,
-        "vd": pytest.approx(64.167),
+        "nd": pytest.approx(1.5168, abs=1e-6),
+        "vd": 64.17,
         "glass": "N-BK7",
+        "fallback": True,
     }
     a = jb.load_lens(zmx, jnp.float64)
     b = jb.load_lens(tmp_path / "lens.yaml", jnp.float64)
@@ -178,3 +181,98 @@ def test_gcat_orders_the_catalogs_a_name_is_looked_up_in(tmp_path):
             gcat.split()[1:2] + (["SCHOTT"] if "HIKARI" in gcat else [])
         )
         assert p.surfaces[1].catalog_glass == want
+
+
+# An OpticStudio-style export (written for this test): header keywords, `MIRR 2 0` and the
+# other per-surface display lines real files carry, trailing fields on CURV/DIAM, and a
+# GLAS line whose fallback numbers are junk (some exporters write `1.5 40`).
+REAL_EXPORT = """VERS 190513 80 123457 L123457
+MODE SEQ
+NAME doublet test
+PFIL 0 0 0
+UNIT MM X W X CM MR CPMM
+ENPD 2.0E+1
+ENVD 2.0E+1 1 0
+GFAC 0 0
+GCAT SCHOTT OHARA
+RAIM 0 0 1 1 0 0 0 0 0 1
+FTYP 0 0 3 3 0 0 0
+ROPD 2
+PICB 1
+XFLN 0 0 0 0 0 0 0 0 0 0 0 0
+YFLN 0 5 10 0 0 0 0 0 0 0 0 0
+WAVM 1 4.861327E-1 1
+WAVM 2 5.875618E-1 1
+WAVM 3 6.562725E-1 1
+PWAV 2
+GLRS 1 0
+SURF 0
+  TYPE STANDARD
+  CURV 0.0 0 0 0 0 ""
+  HIDE 0 0 0 0 0 0 0 0 0 0
+  MIRR 2 0
+  SLAB 1
+  DISZ INFINITY
+  DIAM 0 0 0 0 1 ""
+  POPS 0 0 0 0 0 0 0 0 1 1 1 1 0 0 0 0
+SURF 1
+  STOP
+  TYPE STANDARD
+  FIMP
+  CURV 1.6129032258064516E-2 0 0 0 0 ""
+  HIDE 0 0 0 0 0 0 0 0 0 0
+  MIRR 2 0
+  SLAB 2
+  DISZ 6.0
+  GLAS N-BK7 0 0 1.5 40 0 0 0 0 0 0
+  DIAM 1.0E+1 1 0 0 1 ""
+  MEMA 1.1E+1 1 0 0 1 ""
+  POPS 0 0 0 0 0 0 0 0 1 1 1 1 0 0 0 0
+  FLAP 0 1.0E+1 0
+SURF 2
+  TYPE STANDARD
+  CURV -2.2727272727272728E-2 0 0 0 0 ""
+  HIDE 0 0 0 0 0 0 0 0 0 0
+  MIRR 2 0
+  SLAB 3
+  DISZ 2.5
+  GLAS F2 0 0 1.62004 3.632E+1 0 0 0 0 0 0
+  DIAM 1.0E+1 1 0 0 1 ""
+  POPS 0 0 0 0 0 0 0 0 1 1 1 1 0 0 0 0
+SURF 3
+  TYPE STANDARD
+  CURV -5.2631578947368420E-3 0 0 0 0 ""
+  HIDE 0 0 0 0 0 0 0 0 0 0
+  MIRR 2 0
+  SLAB 4
+  DISZ 9.0E+1
+  DIAM 1.0E+1 1 0 0 1 ""
+  POPS 0 0 0 0 0 0 0 0 1 1 1 1 0 0 0 0
+SURF 4
+  TYPE STANDARD
+  CURV 0.0 0 0 0 0 ""
+  HIDE 0 0 0 0 0 0 0 0 0 0
+  MIRR 2 0
+  DISZ 0
+  DIAM 5.0 0 0 0 1 ""
+"""
+
+
+def test_an_opticstudio_style_export_loads(tmp_path):
+    path = _write(tmp_path, REAL_EXPORT, encoding="utf-16")
+    p = jb.load_prescription(path)
+    assert len(p.surfaces) == 3 and p.glass_catalogs == ("SCHOTT", "OHARA")
+    s1, s2 = p.surfaces[0], p.surfaces[1]
+    assert s1.radius == pytest.approx(62.0) and s1.stop and s1.semi_diameter == 10.0
+    # the name wins over junk fallback numbers, as in Zemax
+    assert s1.catalog_glass == "SCHOTT:N-BK7" and s1.nd == pytest.approx(1.5168, abs=1e-6)
+    assert s2.catalog_glass == "SCHOTT:F2" and p.surfaces[2].thickness == 90.0
+    lens = jb.load_lens(path, jnp.float64)
+    n1, n2 = (float(v) for v in lens.indices(587.5618)[:2])
+    # two thick elements in contact: EFL from the y-nu trace written out here
+    c = [1 / 62.0, -1 / 44.0, -1 / 190.0]
+    y, nu = 1.0, 0.0
+    for ci, (nb, na), t in zip(c, [(1, n1), (n1, n2), (n2, 1)], [6.0, 2.5, 0.0], strict=True):
+        nu = nu - y * (na - nb) * ci
+        y = y + t * nu / na
+    assert float(jb.paraxial(lens).efl) == pytest.approx(-1 / nu, rel=1e-12)

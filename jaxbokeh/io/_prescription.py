@@ -46,8 +46,8 @@ _INFO_TOP_KEYS = {
 }
 _SURFACE_KEYS = {"radius", "thickness", "material", "semi_diameter", "conic", "aspheric", "stop"}
 _INFO_SURFACE_KEYS = {"id", "kind", "notes", "thickness_variable", "label", "comment"}
-_MATERIAL_KEYS = {"nd", "vd"}
-_INFO_MATERIAL_KEYS = {"glass", "nd_vd_origin", "catalog", "notes"}
+_MATERIAL_KEYS = {"nd", "vd", "glass", "fallback"}
+_INFO_MATERIAL_KEYS = {"nd_vd_origin", "catalog", "notes"}
 _MAX_POWER = 30
 
 
@@ -78,6 +78,7 @@ class SurfaceSpec:
     glass: str | None = None  # glass name as written in the data sheet
     catalog_glass: str | None = None  # 'VENDOR:NAME' it resolved to (None: nd/vd model)
     dispersion: tuple[float, ...] | None = None  # its 15 coefficients (jaxbokeh.glass)
+    fallback_nd_vd: bool = False  # nd/vd only for an unresolved name (Zemax GLAS semantics)
 
     @property
     def curvature(self) -> float:
@@ -306,7 +307,11 @@ def _parse_surface(item: Any, path: str, problems: list[str]) -> SurfaceSpec | N
     mat = item.get("material")
     glass = mat.get("glass") if isinstance(mat, Mapping) else None
     glass = None if glass is None else str(glass)
-    return SurfaceSpec(radius, thickness, nd, vd, sd, conic, aspheric, stop, label, glass)
+    fallback = bool(mat.get("fallback", False)) if isinstance(mat, Mapping) else False
+    return SurfaceSpec(
+        radius, thickness, nd, vd, sd, conic, aspheric, stop, label, glass,
+        fallback_nd_vd=fallback,
+    )  # fmt: skip
 
 
 def _parse_material(m: Any, path: str, problems: list[str]) -> tuple[float, float | None]:
@@ -317,7 +322,11 @@ def _parse_material(m: Any, path: str, problems: list[str]) -> tuple[float, floa
         return 1.0, None
     for key in m:
         if key not in _MATERIAL_KEYS | _INFO_MATERIAL_KEYS:
-            problems.append(f"{path}.{key}: unknown material key (allowed: nd, vd, glass)")
+            problems.append(
+                f"{path}.{key}: unknown material key (allowed: nd, vd, glass, fallback)"
+            )
+    if "fallback" in m and not isinstance(m["fallback"], bool):
+        problems.append(f"{path}.fallback: expected true or false, got {_show(m['fallback'])}")
     if "glass" in m and not isinstance(m["glass"], str):
         problems.append(f"{path}.glass: expected a glass name, got {_show(m['glass'])}")
     if "nd" not in m:
@@ -379,6 +388,8 @@ def _resolve_glasses(surfaces, source, catalogs, problems, notes) -> None:
                 problems.append(f"{path}: {e}{extra}, got {s.glass!r}")
             continue
         nd_cat = float(g.index(587.5618))
+        if s.fallback_nd_vd:  # the name is authoritative; the stated numbers were a fallback
+            stated = False
         if stated and abs(nd_cat - s.nd) > ND_MISMATCH:
             msg = (
                 f"{path}: {how} has n_d {nd_cat:.6f}, but the surface states nd {s.nd!r}: "
@@ -490,6 +501,8 @@ def prescription_to_mapping(p: Prescription) -> dict:
             mat["vd"] = s.vd
         if mat is not None and s.glass is not None:
             mat["glass"] = s.glass
+            if s.fallback_nd_vd:
+                mat["fallback"] = True
         m["material"] = mat
         m["semi_diameter"] = s.semi_diameter
         m["conic"] = s.conic

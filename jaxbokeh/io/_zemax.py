@@ -23,12 +23,13 @@ __all__ = ["ZemaxError", "read_zmx", "parse_zmx"]
 _UNITS = {"MM": 1.0, "CM": 10.0, "IN": 25.4, "M": 1000.0, "METER": 1000.0, "METERS": 1000.0}
 _TYPES = {"STANDARD", "EVENASPH"}
 # geometry-changing keywords we do not model: reject rather than ignore
+# (`MIRR 2 0`, on every surface of real OpticStudio files, is mirror-substrate drawing
+# metadata, not a mirror: mirrors are `GLAS MIRROR`)
 _REJECT = {
     "SCBD": "surface tilt/decenter (SCBD)",
     "TILT": "tilt",
     "DECX": "decenter",
     "DECY": "decenter",
-    "MIRR": "mirror",
     "XDAT": "extra data (non-standard surface)",
 }
 
@@ -157,9 +158,12 @@ def _to_mapping(surfs: list[dict], s: float, source: str) -> dict:
             }
         if z["glas"] is not None:
             name, nd, vd = z["glas"]
+            # Zemax semantics: the catalog name wins, nd/vd are its fallback
             surf["material"] = (
                 {"glass": name} | ({"nd": nd} if nd else {}) | ({"vd": vd} if vd else {})
             )
+            if nd:
+                surf["material"]["fallback"] = True
         if z["comment"]:
             surf["comment"] = z["comment"]
         out.append(surf)
