@@ -1,6 +1,7 @@
 """The `jaxbokeh` command: lens summaries and ray traces from the shell.
 
 jaxbokeh info LENS [--json] [--object-distance MM]
+jaxbokeh glass NAME [--wavelength-nm W ...] [--json]
 jaxbokeh trace LENS (--rays RAYS | --grid N [--field-deg F]) --out OUT.npz [--x64]
                [--wavelength-nm 587.56] [--focus] [--iterations K]
 jaxbokeh draw LENS -o FILE.png [--fields 0,10,20] [--rays N] [--x64] [--focus paraxial]
@@ -356,6 +357,9 @@ def _parser() -> argparse.ArgumentParser:
     cv.add_argument("lens", help="input lens: Zemax .zmx (UTF-16 or UTF-8) or YAML")
     cv.add_argument("out", help="output .yaml")
     cv.set_defaults(func=_cmd_convert)
+    from jaxbokeh._cli_glass import add_glass_parser
+
+    add_glass_parser(sub)
     return p
 
 
