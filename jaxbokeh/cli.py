@@ -48,6 +48,16 @@ def _lens_summary(
     px = paraxial(lens, wavelength_nm, object_distance)
     asph = np.asarray(lens.aspheric)
     width = np.asarray(lens.proxy_hi - lens.proxy_lo)
+    n_at = np.asarray(lens.indices(wavelength_nm))
+    media = []
+    for i, sp in enumerate(pres.surfaces):
+        if sp.nd == 1.0 and sp.glass is None and sp.vd is None:
+            continue  # air
+        media.append({
+            "surface": i, "glass": sp.glass, "catalog_glass": sp.catalog_glass,
+            "model": "catalog" if sp.catalog_glass else "nd_vd",
+            "nd": sp.nd, "vd": sp.vd, "n": float(n_at[i]),
+        })  # fmt: skip
     return {
         "name": pres.name,
         "file": str(path),
@@ -74,6 +84,8 @@ def _lens_summary(
         "magnification": _finite(px.magnification),
         "working_fno": _finite(px.working_fno),
         "proxy_bracket_width_mm": {str(int(i)): float(width[i]) for i in np.nonzero(asph)[0]},
+        "glass_source": pres.glass_source,
+        "media": media,
         "load_notes": list(pres.notes),
         "reference": pres.metadata.get("reference"),
     }
@@ -113,6 +125,12 @@ def _cmd_info(args) -> int:
     for i, w in s["proxy_bracket_width_mm"].items():
         label = s["surface_ids"][int(i)]
         print(f"  surfaces[{i}] (id {label!r}): asphere, proxy bracket width {w:.4g} mm")
+    print(f"  media (glass_source: {s['glass_source']}), index at {s['wavelength_nm']} nm:")
+    for m in s["media"]:
+        given = f"{m['glass']!r} " if m["glass"] else ""
+        vd = "inf" if m["vd"] is None else f"{m['vd']:g}"
+        how = m["catalog_glass"] or f"nd/vd model (nd {m['nd']:g}, vd {vd})"
+        print(f"    after surfaces[{m['surface']}]: {given}-> {how}, n = {m['n']:.6f}")
     for n in s["load_notes"]:
         print(f"  note: {n}")
     return 0

@@ -331,3 +331,20 @@ def test_fallback_numbers_give_way_to_a_resolved_name():
     assert q.surfaces[0].catalog_glass is None and q.surfaces[0].nd == 1.5
     with pytest.raises(jb.PrescriptionError, match=r"fallback: expected true or false, got str"):
         jb.parse_prescription(_singlet({"glass": "N-BK7", "nd": 1.5, "fallback": "yes"}))
+
+
+def test_cli_info_lists_each_medium_and_its_source(lens_dir, capsys):
+    import json
+
+    path = lens_dir / "canon_rf50_f1.2L_US20190265441_ex2.yaml"
+    assert main(["info", str(path), "--json", "--x64", "--wavelength-nm", "486.1327"]) == 0
+    media = {m["surface"]: m for m in json.loads(capsys.readouterr().out)["media"]}
+    assert media[0]["catalog_glass"] == "OHARA:S-LAH65V" and media[0]["model"] == "catalog"
+    g, _ = find_glass("OHARA:S-LAH65V")
+    assert media[0]["n"] == pytest.approx(float(g.index(jnp.float64(486.1327))), abs=1e-12)
+    assert media[3]["glass"] == "S-LAH99" and media[3]["model"] == "nd_vd"  # not in 2017 data
+    assert media[3]["n"] == pytest.approx(float(ndvd_index(2.001, 29.13, 486.1327)), abs=1e-12)
+    assert main(["info", str(path)]) == 0
+    text = capsys.readouterr().out
+    assert "after surfaces[0]: 'S-LAH65V' -> OHARA:S-LAH65V, n = 1.80" in text
+    assert "after surfaces[3]: 'S-LAH99' -> nd/vd model (nd 2.001, vd 29.13)" in text
