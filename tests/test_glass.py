@@ -215,7 +215,9 @@ def test_glass_source_is_a_per_lens_choice():
 
 def test_unknown_glass_falls_back_with_a_note_or_errors_when_strict():
     mat = {"glass": "S-LAH99", "nd": 2.001, "vd": 29.13}
-    p = jb.parse_prescription(_singlet(mat))
+    with pytest.warns(jb.io.GlassWarning, match=r"x.yaml: glass name\(s\) not used at "
+                      r"surfaces\[0\]\.material\.glass"):  # fmt: skip
+        p = jb.parse_prescription(_singlet(mat), source="x.yaml")
     assert p.surfaces[0].catalog_glass is None and p.surfaces[0].nd == 2.001
     assert "unknown glass 'S-LAH99'" in p.notes[0] and p.notes[0].endswith("using the stated nd/vd")
     with pytest.raises(jb.PrescriptionError) as e:

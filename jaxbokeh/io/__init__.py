@@ -2,6 +2,7 @@
 
 from jaxbokeh.io._lens_io import RaysFileError, load_lens, load_rays
 from jaxbokeh.io._prescription import (
+    GlassWarning,
     Prescription,
     PrescriptionError,
     SurfaceSpec,
@@ -12,6 +13,7 @@ from jaxbokeh.io._prescription import (
 from jaxbokeh.io._zemax import ZemaxError, parse_zmx, read_zmx
 
 __all__ = [
+    "GlassWarning",
     "Prescription",
     "PrescriptionError",
     "RaysFileError",

@@ -13,6 +13,7 @@ import dataclasses
 import math
 import pathlib
 import re
+import warnings
 from collections.abc import Mapping
 from typing import Any
 
@@ -20,6 +21,7 @@ import numpy as np
 import yaml
 
 __all__ = [
+    "GlassWarning",
     "Prescription",
     "PrescriptionError",
     "SurfaceSpec",
@@ -49,6 +51,11 @@ _INFO_SURFACE_KEYS = {"id", "kind", "notes", "thickness_variable", "label", "com
 _MATERIAL_KEYS = {"nd", "vd", "glass", "fallback"}
 _INFO_MATERIAL_KEYS = {"nd_vd_origin", "catalog", "notes"}
 _MAX_POWER = 30
+
+
+class GlassWarning(UserWarning):
+    """Glass names that were not used (unknown, or contradicting the stated n_d): the lens
+    loaded with the stated n_d/V_d instead (`glass_source: auto`)."""
 
 
 class PrescriptionError(ValueError):
@@ -240,6 +247,15 @@ def parse_prescription(data: Any, source: str = "<mapping>") -> Prescription:
     name = data.get("name", pathlib.Path(source).stem)
     if problems:
         raise PrescriptionError(source, problems)
+    unused = [n for n in notes if n.endswith("using the stated nd/vd")]
+    if unused:
+        names = ", ".join(n.split(":", 1)[0] for n in unused)
+        warnings.warn(
+            f"{source}: glass name(s) not used at {names}; the stated nd/vd model is used "
+            f"there (see Prescription.notes; glass_source: catalog makes this an error)",
+            GlassWarning,
+            stacklevel=3,
+        )
     meta = {k: data[k] for k in data if k in _INFO_TOP_KEYS}
     return Prescription(
         str(name), tuple(surfaces), source, float(object_index), meta, tuple(notes),
