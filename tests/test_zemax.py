@@ -276,3 +276,12 @@ def test_an_opticstudio_style_export_loads(tmp_path):
         nu = nu - y * (na - nb) * ci
         y = y + t * nu / na
     assert float(jb.paraxial(lens).efl) == pytest.approx(-1 / nu, rel=1e-12)
+
+
+def test_model_glass_is_its_nd_and_vd(tmp_path):
+    text = _singlet().replace(
+        "GLAS N-BK7 0 0 1.5168 6.4167E+1 0 0 0 0 0 0", "GLAS ___BLANK 1 0 1.6 4.0E+1 0 0 0 0 0 0"
+    )
+    p = jb.load_prescription(_write(tmp_path, text))
+    s = p.surfaces[1]
+    assert (s.nd, s.vd, s.glass, s.catalog_glass) == (1.6, 40.0, None, None) and p.notes == ()

@@ -158,12 +158,14 @@ def _to_mapping(surfs: list[dict], s: float, source: str) -> dict:
             }
         if z["glas"] is not None:
             name, nd, vd = z["glas"]
-            # Zemax semantics: the catalog name wins, nd/vd are its fallback
-            surf["material"] = (
-                {"glass": name} | ({"nd": nd} if nd else {}) | ({"vd": vd} if vd else {})
-            )
-            if nd:
-                surf["material"]["fallback"] = True
+            if name.upper().startswith("___BLANK"):  # a model glass: nd/vd are the glass
+                surf["material"] = {"nd": nd} | ({"vd": vd} if vd else {})
+            else:  # Zemax semantics: the catalog name wins, nd/vd are its fallback
+                surf["material"] = (
+                    {"glass": name} | ({"nd": nd} if nd else {}) | ({"vd": vd} if vd else {})
+                )
+                if nd:
+                    surf["material"]["fallback"] = True
         if z["comment"]:
             surf["comment"] = z["comment"]
         out.append(surf)
