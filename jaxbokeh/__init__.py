@@ -23,7 +23,14 @@ from jaxbokeh.lens import (
     paraxial,
     rebuild_proxies,
 )
-from jaxbokeh.solvers import Bisection, FalsePosition
+from jaxbokeh.solvers import (
+    AndersonBjorck,
+    Bisection,
+    FalsePosition,
+    Illinois,
+    Newton,
+    make_solver,
+)
 from jaxbokeh.trace import (
     BestFocus,
     Rays,
@@ -40,8 +47,11 @@ __version__ = "0.1.0"
 
 __all__ = [
     "BestFocus",
+    "AndersonBjorck",
     "Bisection",
     "FalsePosition",
+    "Illinois",
+    "Newton",
     "LensSystem",
     "ParaxialData",
     "Prescription",
@@ -58,6 +68,7 @@ __all__ = [
     "load_lens",
     "load_prescription",
     "load_rays",
+    "make_solver",
     "paraxial",
     "parse_prescription",
     "pupil_rays",

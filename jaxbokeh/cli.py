@@ -3,7 +3,7 @@
 jaxbokeh info LENS [--json] [--object-distance MM]
 jaxbokeh glass NAME [--wavelength-nm W ...] [--json]
 jaxbokeh trace LENS (--rays RAYS | --grid N [--field-deg F]) --out OUT.npz [--x64]
-               [--wavelength-nm 587.56] [--focus] [--iterations K]
+               [--wavelength-nm 587.56] [--focus] [--solver NAME] [--iterations K]
 jaxbokeh draw LENS -o FILE.png [--fields 0,10,20] [--rays N] [--x64] [--focus paraxial]
 """
 
@@ -188,7 +188,7 @@ def _cmd_trace(args) -> int:
 
     from jaxbokeh.io import load_lens, load_rays
     from jaxbokeh.lens import focus_at_infinity
-    from jaxbokeh.solvers import FalsePosition
+    from jaxbokeh.solvers import make_solver
     from jaxbokeh.trace import Rays, collimated_grid, status, trace
 
     dtype = jnp.float64 if args.x64 else jnp.float32
@@ -201,9 +201,13 @@ def _cmd_trace(args) -> int:
     else:
         rays = collimated_grid(lens, args.grid, args.field_deg, args.wavelength_nm, dtype=dtype)
     solver = None  # the tracer's per-dtype default
-    if args.iterations is not None or args.illinois:
+    if args.iterations is not None and args.iterations < 0:
+        print(f"jaxbokeh trace: --iterations must be >= 0, got {args.iterations}", file=sys.stderr)
+        return 2
+    name = "illinois" if args.illinois else args.solver
+    if args.iterations is not None or name is not None:
         iterations = args.iterations if args.iterations is not None else (4 if args.x64 else 2)
-        solver = FalsePosition(iterations=iterations, illinois=args.illinois)
+        solver = make_solver(name or "false_position", iterations)
     t0 = time.perf_counter()
     res = trace(lens, rays, solver)
     res.positions.block_until_ready()
@@ -346,9 +350,15 @@ def _parser() -> argparse.ArgumentParser:
         default=None,
         help="false-position evaluations per asphere (default 2 in float32, 4 with --x64)",
     )
+    from jaxbokeh.solvers import SOLVERS
+
     tr.add_argument(
-        "--illinois", action="store_true", help="use the Illinois false-position variant"
+        "--solver",
+        choices=sorted(SOLVERS),
+        default=None,
+        help="aspheric root finder (default false_position; newton_vertex needs no bracket)",
     )
+    tr.add_argument("--illinois", action="store_true", help="same as --solver illinois")
     tr.set_defaults(func=_cmd_trace)
     dr = sub.add_parser("draw", help="lens cross-section with meridional ray fans (.png)")
     dr.add_argument("lens", help="lens file: YAML or Zemax .zmx")

@@ -83,12 +83,13 @@ def lens_from_prescription(
     )
 
 
-def rebuild_proxies(lens: LensSystem) -> LensSystem:
+def rebuild_proxies(lens: LensSystem, kind: str = "sphere") -> LensSystem:
     """The lens with its aspheres' proxy surfaces rebuilt from its current numbers.
 
     Proxies are made once, offline, in float64; after editing curvatures, conics,
     coefficients or semi-diameters (e.g. between steps of a fit) rays may come back
     `NOT_BRACKETED` until this is called. Host-side NumPy: call it outside `jit`.
+    `kind="plane"` brackets with plane slabs (min/max sag) instead of shifted spheres.
     """
     import equinox as eqx
 
@@ -100,7 +101,7 @@ def rebuild_proxies(lens: LensSystem) -> LensSystem:
     for i in np.nonzero(flags)[0]:
         coeffs = {2 * (j + 1): a for j, a in enumerate(even[i]) if a}
         coeffs |= {2 * j + 1: a for j, a in enumerate(odd[i]) if a}
-        q = build_proxy(c[i], k[i], coeffs, sd[i])
+        q = build_proxy(c[i], k[i], coeffs, sd[i], kind)
         pc[i], plo[i], phi[i] = q.curvature, q.lo, q.hi
     dt = lens.dtype
     new = (jnp.asarray(pc, dt), jnp.asarray(plo, dt), jnp.asarray(phi, dt), jnp.asarray(flags))

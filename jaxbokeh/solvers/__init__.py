@@ -1,6 +1,26 @@
 """Fixed-iteration root finders and the proxy surfaces that bracket them."""
 
-from jaxbokeh.solvers._false_position import AbstractBracketSolver, Bisection, FalsePosition
+from jaxbokeh.solvers._false_position import (
+    SOLVERS,
+    AbstractBracketSolver,
+    AndersonBjorck,
+    Bisection,
+    FalsePosition,
+    Illinois,
+    Newton,
+    make_solver,
+)
 from jaxbokeh.solvers._proxy import Proxy, build_proxy
 
-__all__ = ["AbstractBracketSolver", "Bisection", "FalsePosition", "Proxy", "build_proxy"]
+__all__ = [
+    "SOLVERS",
+    "AbstractBracketSolver",
+    "AndersonBjorck",
+    "Bisection",
+    "FalsePosition",
+    "Illinois",
+    "Newton",
+    "Proxy",
+    "build_proxy",
+    "make_solver",
+]

@@ -17,7 +17,7 @@ import numpy as np
 
 from jaxbokeh.surfaces._numpy_sag import sag_parts_numpy
 
-__all__ = ["Proxy", "build_proxy"]
+__all__ = ["PROXY_KINDS", "Proxy", "build_proxy"]
 
 _RIM_EXTENSION = 1.02  # bound slightly beyond the clear aperture so rim rays stay bracketed
 _SAMPLES = 4097
@@ -47,10 +47,26 @@ def _residual(c, k, coeffs, cp, r):
     return sag_parts_numpy(c, k, coeffs, r) - sag_parts_numpy(cp, 0.0, {}, r)
 
 
-def build_proxy(c: float, k: float, coeffs: dict[int, float], semi_diameter: float) -> Proxy:
-    """Tightest shifted-sphere (or plane) pair enclosing the surface over r <= ~semi_diameter."""
+PROXY_KINDS = ("sphere", "plane")
+
+
+def build_proxy(
+    c: float, k: float, coeffs: dict[int, float], semi_diameter: float, kind: str = "sphere"
+) -> Proxy:
+    """Tightest shifted-sphere (or plane) pair enclosing the surface over r <= ~semi_diameter.
+
+    `kind="plane"`: the plane slab between the min and max sag over the aperture instead
+    (the simplest bracket; wider for curved surfaces).
+    """
+    if kind not in PROXY_KINDS:
+        raise ValueError(f"proxy kind must be one of {PROXY_KINDS}, got {kind!r}")
     rb = _radius_bound(c, k, semi_diameter)
     r = np.linspace(0.0, rb, _SAMPLES)
+    if kind == "plane":
+        d = _residual(c, k, coeffs, 0.0, r)
+        lo, hi = float(d.min()), float(d.max())
+        margin = 0.01 * (hi - lo) + 1e-5
+        return Proxy(0.0, lo - margin, hi + margin)
     cmax = 0.999 / rb
 
     def width(cp):

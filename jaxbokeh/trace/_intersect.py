@@ -90,13 +90,19 @@ def asphere_hit(o, d, surf, solver, tol, implicit=True):
     args = (px, py, pz, dx, dy, dz, c, k, even, odd)
     frozen = stop(args)
     fn = lambda s: f(s, *frozen)[0]  # noqa: E731
+    dfn = lambda s: f(s, *frozen)  # noqa: E731
     width = tb - ta
     fa, fb = fn(jnp.zeros_like(width)), fn(width)
     bracketed = fa_ok & fb_ok & (fa <= 0) & (fb >= 0)
-    s0 = stop(solver.solve(fn, jnp.zeros_like(width), width, fa, fb))
+    s_vertex = stop(-pz / jnp.where(dz != 0, dz, 1))  # crossing of the vertex plane z = 0
+    s0 = stop(solver.solve(fn, jnp.zeros_like(width), width, fa, fb, dfn=dfn, s_vertex=s_vertex))
+    if not solver.needs_bracket:  # e.g. Newton from the vertex plane: its own test decides
+        bracketed = jnp.ones_like(bracketed)
     val, der = f(s0, *args)
     step = _safe_div(val, der)
     inside = (s0 - step >= jnp.minimum(0, width)) & (s0 - step <= jnp.maximum(0, width))
+    if not solver.needs_bracket:
+        inside = jnp.ones_like(inside)
     # outside the bracket keep s0 but still carry the implicit derivative
     s = jnp.where(inside, s0 - step, s0 - step + jax.lax.stop_gradient(step))
     converged = jnp.abs(jax.lax.stop_gradient(step)) <= tol
