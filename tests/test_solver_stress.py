@@ -82,9 +82,11 @@ def test_reference_takes_the_first_of_several_roots():
     r = np.hypot(p[:, 0], p[:, 1])
     sag = 0.05 * r**2 / (1 + np.sqrt(1 - 0.0025 * r**2)) - 0.05 * r**4 + 0.009 * r**6
     inside = r <= 2.4 * 1.02
-    assert np.all(np.sign(p[inside, 2] - sag[inside]) == np.sign(p[inside, 2][0] - sag[inside][0]))
-    assert abs(ref.point[0, 2] - (0.05 * ref.r[0] ** 2 / (1 + np.sqrt(1 - 0.0025 * ref.r[0] ** 2))
-                                  - 0.05 * ref.r[0] ** 4 + 0.009 * ref.r[0] ** 6)) < 1e-13  # fmt: skip
+    f = p[inside, 2] - sag[inside]
+    assert np.all(np.sign(f) == np.sign(f[0]))
+    r = ref.r[0]
+    z = 0.05 * r**2 / (1 + np.sqrt(1 - 0.0025 * r**2)) - 0.05 * r**4 + 0.009 * r**6
+    assert abs(ref.point[0, 2] - z) < 1e-13
 
 
 def test_reference_miss_and_outside():
