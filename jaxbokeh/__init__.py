@@ -41,6 +41,7 @@ from jaxbokeh.trace import (
     pupil_rays,
     status,
     trace,
+    tune_lens,
 )
 
 __version__ = "0.1.0"
@@ -75,5 +76,6 @@ __all__ = [
     "rebuild_proxies",
     "status",
     "trace",
+    "tune_lens",
     "use_cpu_cores",
 ]

@@ -31,7 +31,11 @@ def _finite(x) -> float | None:
 
 
 def _lens_summary(
-    path: str, x64: bool, wavelength_nm: float, object_distance: float = math.inf
+    path: str,
+    x64: bool,
+    wavelength_nm: float,
+    object_distance: float = math.inf,
+    tune_pitch_um: float | None = None,
 ) -> dict:
     import jax
 
@@ -84,11 +88,22 @@ def _lens_summary(
         "magnification": _finite(px.magnification),
         "working_fno": _finite(px.working_fno),
         "proxy_bracket_width_mm": {str(int(i)): float(width[i]) for i in np.nonzero(asph)[0]},
+        "tuning": _tuning(lens, tune_pitch_um),
         "glass_source": pres.glass_source,
         "media": media,
         "load_notes": list(pres.notes),
         "reference": pres.metadata.get("reference"),
     }
+
+
+def _tuning(lens, pitch_um):
+    import numpy as np
+
+    if pitch_um is None or not bool(np.any(np.asarray(lens.aspheric))):
+        return None
+    from jaxbokeh.trace import tune_lens
+
+    return tune_lens(lens, pixel_pitch_mm=pitch_um * 1e-3)[1].as_dict()
 
 
 def _cmd_info(args) -> int:
@@ -98,7 +113,12 @@ def _cmd_info(args) -> int:
             file=sys.stderr,
         )
         return 2
-    s = _lens_summary(args.lens, args.x64, args.wavelength_nm, args.object_distance)
+    if args.tune and not args.pixel_pitch_um > 0:
+        print(f"jaxbokeh info: --pixel-pitch-um must be > 0, got {args.pixel_pitch_um}",
+              file=sys.stderr)  # fmt: skip
+        return 2
+    pitch = args.pixel_pitch_um if args.tune else None
+    s = _lens_summary(args.lens, args.x64, args.wavelength_nm, args.object_distance, pitch)
     if args.json:
         print(json.dumps(s, indent=2, default=str))
         return 0
@@ -131,6 +151,21 @@ def _cmd_info(args) -> int:
         vd = "inf" if m["vd"] is None else f"{m['vd']:g}"
         how = m["catalog_glass"] or f"nd/vd model (nd {m['nd']:g}, vd {vd})"
         print(f"    after surfaces[{m['surface']}]: {given}-> {how}, n = {m['n']:.6f}")
+    if s["tuning"]:
+        t = s["tuning"]
+        print(f"  tuned ({t['dtype']}) for {t['image_tolerance_mm']:.1e} mm at the image:")
+        for c in t["surfaces"]:
+            how = (
+                "traced as its conic"
+                if c["as_conic"]
+                else (f"{c['iterations']} false-position iteration(s)")
+            )
+            floor = " (the dtype's floor)" if c["floor_limited"] else ""
+            print(
+                f"    surfaces[{c['surface']}]: {how}; sensitivity {c['sensitivity']:.3g}, "
+                f"tolerance {c['tolerance']:.2e} mm, measured max error {c['max_error']:.2e} mm"
+                f"{floor} over {c['rays']} rays, polynomial departure {c['departure']:.3g} mm"
+            )
     for n in s["load_notes"]:
         print(f"  note: {n}")
     return 0
@@ -161,6 +196,18 @@ def _print_first_order(s: dict) -> None:
         f"  object at {obj}: paraxial image "
         f"{_mm(s['paraxial_image_distance'])} after the last vertex, magnification {m}, "
         f"working F/{wf}"
+    )
+
+
+def _tune_line(report, seconds: float) -> str:
+    parts = [
+        f"s{c.surface}: {'conic' if c.as_conic else c.iterations} "
+        f"(tol {c.tolerance:.1e}, err {c.max_error:.1e}{', floor' if c.floor_limited else ''})"
+        for c in report.surfaces
+    ]
+    return (
+        f"tuned for {report.image_tolerance:.1e} mm at the image in {seconds:.1f} s: "
+        f"false-position iterations per asphere {'; '.join(parts)}"
     )
 
 
@@ -208,6 +255,16 @@ def _cmd_trace(args) -> int:
     if args.iterations is not None or name is not None:
         iterations = args.iterations if args.iterations is not None else (4 if args.x64 else 2)
         solver = make_solver(name or "false_position", iterations)
+    elif not args.no_tune and bool(np.any(np.asarray(lens.aspheric))):
+        from jaxbokeh.trace import tune_lens
+
+        if not args.pixel_pitch_um > 0:
+            print(f"jaxbokeh trace: --pixel-pitch-um must be > 0, got {args.pixel_pitch_um}",
+                  file=sys.stderr)  # fmt: skip
+            return 2
+        t_tune = time.perf_counter()
+        lens, report = tune_lens(lens, pixel_pitch_mm=args.pixel_pitch_um * 1e-3)
+        print(_tune_line(report, time.perf_counter() - t_tune))
     t0 = time.perf_counter()
     res = trace(lens, rays, solver)
     res.positions.block_until_ready()
@@ -330,6 +387,12 @@ def _parser() -> argparse.ArgumentParser:
         metavar="MM",
         help="object distance before the first vertex in mm (default inf)",
     )
+    info.add_argument(
+        "--tune",
+        action="store_true",
+        help="also choose each asphere's iteration count for 1/1000 of the pixel pitch",
+    )
+    info.add_argument("--pixel-pitch-um", type=float, default=4.0)
     info.set_defaults(func=_cmd_info)
     tr = sub.add_parser("trace", help="trace rays to the image plane and save them (.npz)")
     tr.add_argument("lens", help="lens file: YAML or Zemax .zmx")
@@ -359,6 +422,16 @@ def _parser() -> argparse.ArgumentParser:
         help="aspheric root finder (default false_position; newton_vertex needs no bracket)",
     )
     tr.add_argument("--illinois", action="store_true", help="same as --solver illinois")
+    tr.add_argument(
+        "--pixel-pitch-um",
+        type=float,
+        default=4.0,
+        help="sensor pixel pitch; without --solver/--iterations each asphere's iteration "
+        "count is chosen for 1/1000 of it at the image (default 4.0)",
+    )
+    tr.add_argument(
+        "--no-tune", action="store_true", help="use the default iteration counts (2 / 4)"
+    )
     tr.set_defaults(func=_cmd_trace)
     dr = sub.add_parser("draw", help="lens cross-section with meridional ray fans (.png)")
     dr.add_argument("lens", help="lens file: YAML or Zemax .zmx")

@@ -77,6 +77,8 @@ def lens_from_prescription(
         proxy_lo=arr(plo),
         proxy_hi=arr(phi),
         aspheric=jnp.asarray([x.is_aspheric for x in s]),
+        iterations=jnp.zeros((len(s),), jnp.int32),
+        tolerance=arr(np.zeros(len(s))),
         stop=p.stop_index,
         name=p.name,
         labels=tuple(x.label or str(i + 1) for i, x in enumerate(s)),

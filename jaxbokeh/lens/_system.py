@@ -10,7 +10,7 @@ from __future__ import annotations
 import equinox as eqx
 import jax
 import jax.numpy as jnp
-from jaxtyping import Array, Bool, Float
+from jaxtyping import Array, Bool, Float, Int
 
 from jaxbokeh.glass._dispersion import (
     C_LINE_NM,
@@ -33,7 +33,11 @@ class LensSystem(eqx.Module):
     and `glass` (S, 15) catalog dispersion coefficients (`jaxbokeh.glass`), used where
     `catalog` is set; elsewhere the index follows the n_d/V_d model (`ndvd_index`).
     Proxy spheres for the aspheric bracket (`proxy_*`) are built offline in float64 and
-    are not differentiated. `aspheric` flags surfaces that need the iterative solver.
+    are not differentiated. `aspheric` flags surfaces that need the iterative solver;
+    `iterations` holds per-surface solver iteration counts chosen for a tolerance
+    (`jaxbokeh.tune_lens`; used by `trace` when `tuned` and no solver is given) and
+    `tolerance` the largest final Newton step (mm) of a converged hit per surface (0: the
+    tracer's `tolerance` argument).
     """
 
     curvature: Float[Array, " s"]
@@ -51,9 +55,12 @@ class LensSystem(eqx.Module):
     proxy_lo: Float[Array, " s"]
     proxy_hi: Float[Array, " s"]
     aspheric: Bool[Array, " s"]
+    iterations: Int[Array, " s"]
+    tolerance: Float[Array, " s"]
     stop: int = eqx.field(static=True)
     name: str = eqx.field(static=True, default="lens")
     labels: tuple[str, ...] = eqx.field(static=True, default=())
+    tuned: bool = eqx.field(static=True, default=False)
 
     @property
     def num_surfaces(self) -> int:

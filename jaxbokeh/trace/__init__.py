@@ -12,11 +12,15 @@ from jaxbokeh.trace._focus import (
 from jaxbokeh.trace._intersect import asphere_hit, quadric_hit
 from jaxbokeh.trace._rays import Rays, TraceResult
 from jaxbokeh.trace._sources import collimated_grid
-from jaxbokeh.trace._trace import DEFAULT_SOLVER, trace
+from jaxbokeh.trace._trace import DEFAULT_SOLVER, MAX_TUNED_ITERATIONS, trace
+from jaxbokeh.trace._tune import SurfaceChoice, TuneReport, tune_lens
 
 __all__ = [
     "BestFocus",
     "DEFAULT_SOLVER",
+    "MAX_TUNED_ITERATIONS",
+    "SurfaceChoice",
+    "TuneReport",
     "Rays",
     "TraceResult",
     "asphere_hit",
@@ -29,4 +33,5 @@ __all__ = [
     "spot_moments",
     "status",
     "trace",
+    "tune_lens",
 ]

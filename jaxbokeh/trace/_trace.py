@@ -35,6 +35,8 @@ __all__ = ["trace", "DEFAULT_SOLVER"]
 # evaluation): float32 converges everywhere with 2 evaluations (final step < 1e-4 mm);
 # float64 reaches 1e-14 mm with every ray converged (step < 1e-9 mm) with 4, while 3
 # leaves up to 2/3 of the rays on the steep first asphere of the Nikon Z 14-30 at 30 deg.
+MAX_TUNED_ITERATIONS = 8  # per-surface counts of a tuned lens run 1..8 false-position steps
+
 DEFAULT_SOLVER = {
     jnp.dtype(jnp.float32): FalsePosition(2),
     jnp.dtype(jnp.float64): FalsePosition(4),
@@ -52,24 +54,31 @@ def _refract(d, nrm, mu):
     return (mu * dx + a * nx, mu * dy + a * ny, mu * dz + a * nz), tir
 
 
-def _hit(o, d, surf, solver, tol, implicit):
-    c, k, even, odd, pc, plo, phi, asph = surf
+def _hit(o, d, surf, solvers, tol, implicit):
+    c, k, even, odd, pc, plo, phi, asph, iters, tol_s = surf
+    tol = jnp.where(tol_s > 0, tol_s, tol)  # a tuned lens's own per-surface tolerance
 
     def closed_form(_):
         t, found = quadric_hit(o, d, c, k)
         _, g = conic_normal_slope(o, d, t, c, k)
         return t, g, jnp.where(found, st.OK, st.MISSED)
 
-    def iterative(_):
-        return asphere_hit(o, d, (c, k, even, odd, pc, plo, phi), solver, tol, implicit)
+    def with_solver(solver):
+        return lambda _: asphere_hit(o, d, (c, k, even, odd, pc, plo, phi), solver, tol, implicit)
 
+    if len(solvers) == 1:
+        iterative = with_solver(solvers[0])
+    else:  # per-surface iteration counts: solvers[j] runs j + 1 iterations
+        branches = [with_solver(s) for s in solvers]
+        index = jnp.clip(iters - 1, 0, len(solvers) - 1)
+        iterative = lambda _: jax.lax.switch(index, branches, None)  # noqa: E731
     return jax.lax.cond(asph, iterative, closed_form, None)
 
 
 def _step(solver, tol, record, implicit, basis, carry, surf):
     # fail = status + 8 (surface + 1) of the first failure, 0 while the ray is alive
     x, y, z, dx, dy, dz, opl, fail, index, n1 = carry
-    c, k, even, odd, pc, plo, phi, asph, sd, t_prev, medium, vertex = surf
+    c, k, even, odd, pc, plo, phi, asph, iters, tol_s, sd, t_prev, medium, vertex = surf
     if basis is None:  # monochromatic: the index after the surface, evaluated once
         n2 = medium
     else:  # per ray: catalog formula or the n_d/V_d model n = a + b / lambda^2 + c / lambda^4
@@ -79,7 +88,8 @@ def _step(solver, tol, record, implicit, basis, carry, surf):
         n2 = jnp.where(cat, basis_index(glass, lam2, powers), n_model)
     z = z - t_prev
     o, d = (x, y, z), (dx, dy, dz)
-    t, g, code = _hit(o, d, (c, k, even, odd, pc, plo, phi, asph), solver, tol, implicit)
+    surf_hit = (c, k, even, odd, pc, plo, phi, asph, iters, tol_s)
+    t, g, code = _hit(o, d, surf_hit, solver, tol, implicit)
     hx, hy, hz = x + t * dx, y + t * dy, z + t * dz
     r2 = hx * hx + hy * hy
     outside = r2 > sd * sd  # outside the clear aperture wins over a hit behind the ray
@@ -149,7 +159,8 @@ def _trace_chunk(lens, origins, d, lam, status, solver, tolerance, record_path, 
     t_prev = jnp.concatenate([zero, lens.thickness[:-1]])
     xs = (
         lens.curvature, lens.conic, lens.even, lens.odd, lens.proxy_curvature, lens.proxy_lo,
-        lens.proxy_hi, lens.aspheric, lens.semi_diameter, t_prev, medium, lens.vertices,
+        lens.proxy_hi, lens.aspheric, lens.iterations, lens.tolerance, lens.semi_diameter,
+        t_prev, medium, lens.vertices,
     )  # fmt: skip
     implicit, remat, unroll = options
     step = lambda cr, s: _step(solver, tolerance, record_path, implicit, basis, cr, s)  # noqa: E731
@@ -192,8 +203,9 @@ def trace(
         lens: the lens (cast to the rays' dtype).
         rays: origins in mm in the lens frame (z = 0 at the first vertex, before it), any
             non-zero directions, wavelengths in nm.
-        solver: fixed-iteration bracketing solver for aspheric surfaces; default
-            `FalsePosition(2)` in float32 and `FalsePosition(4)` in float64.
+        solver: fixed-iteration solver for aspheric surfaces (`jaxbokeh.make_solver`); by
+            default the lens's own per-surface counts if it was tuned (`tune_lens`),
+            otherwise `FalsePosition(2)` in float32 and `FalsePosition(4)` in float64.
         record_path: also return the hit point on every surface.
         tolerance: largest final Newton step (mm) of a converged aspheric hit; default
             1e-4 mm in float32 and 1e-9 mm in float64.
@@ -211,8 +223,12 @@ def trace(
     """
     dtype = rays.origins.dtype
     lens = lens.astype(dtype)
-    if solver is None:
-        solver = DEFAULT_SOLVER.get(jnp.dtype(dtype), DEFAULT_SOLVER[jnp.dtype(jnp.float32)])
+    if solver is None and lens.tuned:  # per-surface counts chosen for a tolerance
+        solvers = tuple(FalsePosition(k) for k in range(1, MAX_TUNED_ITERATIONS + 1))
+    else:
+        if solver is None:
+            solver = DEFAULT_SOLVER.get(jnp.dtype(dtype), DEFAULT_SOLVER[jnp.dtype(jnp.float32)])
+        solvers = (solver,)
     if tolerance is None:
         tolerance = 1e-9 if dtype == jnp.float64 else 1e-4
     d, nonzero = _normalized(rays.directions)
@@ -236,7 +252,7 @@ def trace(
         def fn(a):
             o, dd, s0 = a[:3]
             w = lam if lam is not None else a[3]
-            return _trace_chunk(lens, o, dd, w, s0, solver, tolerance, record_path, options)
+            return _trace_chunk(lens, o, dd, w, s0, solvers, tolerance, record_path, options)
 
         return jax.lax.map(fn, args)
 
