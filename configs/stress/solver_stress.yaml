@@ -82,7 +82,7 @@ methods:
 
 tolerance_mm: {float32: 1.0e-6, float64: 1.0e-9}  # float32 also + 1 ulp of the largest coordinate
 wrong_root_mm: 1.0e-3
-diverged_mm: 1.0e3                # |t| beyond this, or far outside the bracket: diverged
+diverged_mm: 1000.0               # |t| beyond this, or far outside the bracket: diverged
 
 out_json: figures/solver_stress.json
 out_md: figures/solver_stress.md
