@@ -233,13 +233,14 @@ def _cmd_trace(args) -> int:
     import jax.numpy as jnp
     import numpy as np
 
-    from jaxbokeh.io import load_lens, load_rays
-    from jaxbokeh.lens import focus_at_infinity
+    from jaxbokeh.io import load_prescription, load_rays
+    from jaxbokeh.lens import focus_at_infinity, lens_from_prescription
     from jaxbokeh.solvers import make_solver
     from jaxbokeh.trace import Rays, collimated_grid, status, trace
 
     dtype = jnp.float64 if args.x64 else jnp.float32
-    lens = load_lens(args.lens, dtype)
+    pres = load_prescription(args.lens)
+    lens = lens_from_prescription(pres, dtype)
     if args.focus:
         lens = focus_at_infinity(lens, args.wavelength_nm)
     if args.rays is not None:
@@ -255,6 +256,9 @@ def _cmd_trace(args) -> int:
     if args.iterations is not None or name is not None:
         iterations = args.iterations if args.iterations is not None else (4 if args.x64 else 2)
         solver = make_solver(name or "false_position", iterations)
+    elif pres.solver is not None:  # the lens file names its solver
+        solver = make_solver(*pres.solver)
+        print(f"solver from the lens file: {pres.solver[0]}, {pres.solver[1]} iterations")
     elif not args.no_tune and bool(np.any(np.asarray(lens.aspheric))):
         from jaxbokeh.trace import tune_lens
 

@@ -222,7 +222,7 @@ CASES = [
         "unknown-top-level-key",
         _top(focal_length=50),
         "focal_length: unknown top-level key (allowed: glass_catalogs, glass_source, "
-        "image_distance, name, object_index, surfaces)",
+        "image_distance, name, object_index, solver, surfaces)",
     ),
     (
         "glass-index-below-1",
@@ -521,7 +521,7 @@ def test_yaml_merge_keys_are_not_duplicates(tmp_path):
     e = _error(_write(tmp_path, text))  # only the unknown top-level key 'common'
     assert e.problems == [
         "common: unknown top-level key (allowed: glass_catalogs, glass_source, "
-        "image_distance, name, object_index, surfaces)"
+        "image_distance, name, object_index, solver, surfaces)"
     ]
 
 

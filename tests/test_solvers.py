@@ -137,3 +137,30 @@ def test_cli_trace_solver_choice(tmp_path, lens_dir, capsys):
     assert main(["trace", str(lens), "--grid", "4", "--out", str(tmp_path / "x.npz"),
                  "--iterations", "-1"]) == 2  # fmt: skip
     assert "--iterations must be >= 0, got -1" in capsys.readouterr().err
+
+
+def test_a_lens_file_can_name_its_solver(tmp_path, lens_dir, capsys):
+    import yaml
+
+    data = yaml.safe_load((lens_dir / "us8427765_ex1_compact_f2.1.yaml").read_text())
+    data["solver"] = {"method": "anderson_bjorck", "iterations": 3}
+    path = tmp_path / "lens.yaml"
+    path.write_text(yaml.safe_dump(data))
+    assert jb.load_prescription(path).solver == ("anderson_bjorck", 3)
+    out = tmp_path / "t.npz"
+    assert main(["trace", str(path), "--grid", "8", "--out", str(out)]) == 0
+    assert "solver from the lens file: anderson_bjorck, 3 iterations" in capsys.readouterr().out
+    # the command line wins over the file
+    assert (
+        main(["trace", str(path), "--grid", "8", "--out", str(out), "--solver", "bisection"]) == 0
+    )
+    assert "from the lens file" not in capsys.readouterr().out
+    data["solver"] = {"method": "secant", "iterations": -2}
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(jb.PrescriptionError) as e:
+        jb.load_prescription(path)
+    assert e.value.problems == [
+        "solver.method: unknown solver (known: false_position, illinois, anderson_bjorck, "
+        "bisection, newton_vertex, newton_bracket), got str 'secant'",
+        "solver.iterations: expected an integer in 0..64, got int -2",
+    ]

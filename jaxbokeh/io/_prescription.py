@@ -30,7 +30,8 @@ __all__ = [
 ]
 
 _TOP_KEYS = {
-    "name", "surfaces", "image_distance", "object_index", "glass_source", "glass_catalogs"
+    "name", "surfaces", "image_distance", "object_index", "glass_source", "glass_catalogs",
+    "solver",
 }  # fmt: skip
 GLASS_SOURCES = ("auto", "catalog", "nd_vd")
 _INFO_TOP_KEYS = {
@@ -108,6 +109,7 @@ class Prescription:
     notes: tuple[str, ...] = ()  # adjustments made while loading (e.g. clipped apertures)
     glass_source: str = "auto"
     glass_catalogs: tuple[str, ...] | None = None
+    solver: tuple[str, int] | None = None  # (method, iterations) the lens asks to be traced with
 
     @property
     def stop_index(self) -> int:
@@ -211,6 +213,7 @@ def parse_prescription(data: Any, source: str = "<mapping>") -> Prescription:
             f"glass_source: expected one of {', '.join(GLASS_SOURCES)}, got {_show(glass_source)}"
         )
     catalogs = _parse_catalogs(data.get("glass_catalogs"), problems)
+    solver = _parse_solver(data.get("solver"), problems)
     if object_index is not None and object_index < 1.0:
         problems.append(f"object_index: refractive index must be >= 1, got {object_index!r}")
     raw = data.get("surfaces")
@@ -259,7 +262,7 @@ def parse_prescription(data: Any, source: str = "<mapping>") -> Prescription:
     meta = {k: data[k] for k in data if k in _INFO_TOP_KEYS}
     return Prescription(
         str(name), tuple(surfaces), source, float(object_index), meta, tuple(notes),
-        glass_source, catalogs,
+        glass_source, catalogs, solver,
     )  # fmt: skip
 
 
@@ -357,6 +360,27 @@ def _parse_material(m: Any, path: str, problems: list[str]) -> tuple[float, floa
     if vd is not None and vd <= 0:
         problems.append(f"{path}.vd: Abbe number must be > 0, got {vd!r}")
     return (nd if nd is not None else 1.0), vd
+
+
+def _parse_solver(v: Any, problems: list[str]) -> tuple[str, int] | None:
+    """`solver: {method: NAME, iterations: K}` (names: jaxbokeh.solvers.SOLVERS)."""
+    from jaxbokeh.solvers._false_position import SOLVERS
+
+    if v is None:
+        return None
+    if not isinstance(v, Mapping) or set(v) - {"method", "iterations"} or "method" not in v:
+        problems.append(f"solver: expected {{method: NAME, iterations: K}}, got {_show(v)}")
+        return None
+    method, k = v["method"], v.get("iterations", 2)
+    bad = False
+    if method not in SOLVERS:
+        problems.append(f"solver.method: unknown solver (known: {', '.join(SOLVERS)}), "
+                        f"got {_show(method)}")  # fmt: skip
+        bad = True
+    if isinstance(k, bool) or not isinstance(k, int) or not 0 <= k <= 64:
+        problems.append(f"solver.iterations: expected an integer in 0..64, got {_show(k)}")
+        bad = True
+    return None if bad else (str(method), int(k))
 
 
 def _parse_catalogs(v: Any, problems: list[str]) -> tuple[str, ...] | None:
@@ -530,6 +554,8 @@ def prescription_to_mapping(p: Prescription) -> dict:
         out["glass_source"] = p.glass_source
     if p.glass_catalogs:
         out["glass_catalogs"] = list(p.glass_catalogs)
+    if p.solver:
+        out["solver"] = {"method": p.solver[0], "iterations": p.solver[1]}
     if p.object_index != 1.0:
         out["object_index"] = p.object_index
     out["surfaces"] = surfaces
