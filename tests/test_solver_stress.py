@@ -110,6 +110,7 @@ def test_phone_lenses_load_and_focus(stem, efl, fno):
     assert float(bf.rms) < 0.02
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("stem", ["phone4_f1.9", "phone5_f1.8"])
 def test_phone_lenses_large_field_beyond_rim_float32_vs_float64(stem):
     results = {}
@@ -131,6 +132,7 @@ def test_phone_lenses_large_field_beyond_rim_float32_vs_float64(stem):
 # ------------------------------------------------------------------ the solvers
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("dtype", [np.float32, np.float64], ids=["float32", "float64"])
 def test_default_solver_no_nan_on_the_stress_set(exp, small, dtype):
     """No NaN in values or gradients and no divergence, on every ray of the stress set."""
@@ -154,6 +156,7 @@ _F64 = (
 )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "dtype",
     [
@@ -173,6 +176,7 @@ def test_default_solver_ok_rays_within_tolerance(exp, small, dtype):
     assert counts["wrong_root"] == 0 and counts["outside_tol"] == 0, counts
 
 
+@pytest.mark.slow
 def test_newton_from_the_vertex_fails_on_the_stress_set(exp, small):
     """Newton from the vertex plane (no bracket) returns wrong roots with status OK."""
     cfg, surfaces, cases = small

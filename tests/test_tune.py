@@ -13,6 +13,8 @@ from jaxbokeh.cli import main
 
 LENS = "nikon_z14-30_f4_JP2019008031_ex1.yaml"  # the steepest shipped aspheres
 
+pytestmark = pytest.mark.slow  # each tuning traces ~2000 rays several times (5-20 s)
+
 
 @pytest.fixture(scope="module")
 def nikon64(lens_dir):
@@ -39,7 +41,6 @@ def test_tuned_float64_trace_meets_the_image_tolerance(nikon64):
     assert err <= report.image_tolerance, err
 
 
-@pytest.mark.slow
 def test_each_count_is_the_smallest_that_meets_the_tolerance(nikon64):
     """Per asphere, one iteration fewer than chosen either misses its tolerance or leaves
     some sample ray failing the convergence test; the reported error at the choice is
@@ -60,7 +61,6 @@ def test_each_count_is_the_smallest_that_meets_the_tolerance(nikon64):
         assert z_err <= 10 * c.tolerance, (c.surface, z_err)  # upstream errors add up
 
 
-@pytest.mark.slow
 def test_tuned_float32_reaches_the_float32_floor(lens_dir, nikon64):
     _, rays64, ref = nikon64
     lens = jb.load_lens(lens_dir / LENS, jnp.float32)
