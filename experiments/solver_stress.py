@@ -418,6 +418,7 @@ def methods(cfg):
 
 
 def study(cfg, log=print):
+    import jax
     import jax.numpy as jnp
 
     import jaxbokeh as jb
@@ -441,6 +442,9 @@ def study(cfg, log=print):
             )
     rows, lens_rows, examples = [], [], {}
     for name, plane, k, dt in methods(cfg):
+        # hundreds of compiled traces in one process exhaust LLVM's code memory
+        # ("Cannot allocate memory"): drop them between configurations
+        jax.clear_caches()
         dtype = np.dtype(dt)
         solver, kind = solver_of(name, k, plane)
         label = name + ("+plane" if plane else "")
