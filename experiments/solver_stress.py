@@ -485,7 +485,7 @@ def study(cfg, log=print):
 def _table(rows, key_cols, cols):
     head = "| " + " | ".join(key_cols + cols) + " |"
     sep = "|" + "---|" * len(key_cols) + "---:|" * len(cols)
-    body = ["| " + " | ".join(str(r[c]) for c in key_cols + cols) + " |" for r in rows]
+    body = ["| " + " | ".join(str(r.get(c, "-")) for c in key_cols + cols) + " |" for r in rows]
     return [head, sep] + body
 
 
