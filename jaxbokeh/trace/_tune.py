@@ -73,20 +73,18 @@ class TuneReport:
 
 class _EveryCount(FalsePosition):
     """False position returning every iterate, stacked (count, rays): one pass measures
-    all iteration counts (the tracer's Newton step broadcasts over the first axis)."""
+    all iteration counts (the tracer's Newton step broadcasts over the first axis). The
+    iterates are recorded from `FalsePosition.solve` itself, so they are its own."""
 
     def solve(self, fn, a, b, fa, fb, *, dfn=None, s_vertex=None):
-        out = []
-        for _ in range(self.iterations):
-            c = a - fa * (b - a) / jnp.where(fb != fa, fb - fa, 1)
-            c = jnp.where(fb != fa, jnp.clip(c, jnp.minimum(a, b), jnp.maximum(a, b)),
-                          0.5 * (a + b))  # fmt: skip
-            fc = fn(c)
-            left = fc * fa > 0
-            a, fa = jnp.where(left, c, a), jnp.where(left, fc, fa)
-            b, fb = jnp.where(left, b, c), jnp.where(left, fb, fc)
-            out.append(c)
-        return jnp.stack(out)
+        seen = []
+
+        def record(c):
+            seen.append(c)
+            return fn(c)
+
+        super().solve(record, a, b, fa, fb, dfn=dfn, s_vertex=s_vertex)
+        return jnp.stack(seen)
 
 
 def _sample_rays(lens: LensSystem, fields, grid: int, wavelength_nm: float) -> Rays:
