@@ -1,5 +1,15 @@
-"""Reading prescriptions, lenses and rays from files."""
+"""Reading prescriptions, lenses and rays from files; image files (OpenImageIO)."""
 
+from jaxbokeh.io._image import (
+    ImageError,
+    auto_exposure,
+    load_aperture_texture,
+    read_image,
+    to_grayscale,
+    tonemap,
+    write_exr,
+    write_png,
+)
 from jaxbokeh.io._lens_io import RaysFileError, load_lens, load_rays
 from jaxbokeh.io._prescription import (
     GlassWarning,
@@ -14,6 +24,14 @@ from jaxbokeh.io._zemax import ZemaxError, parse_zmx, read_zmx
 
 __all__ = [
     "GlassWarning",
+    "ImageError",
+    "auto_exposure",
+    "load_aperture_texture",
+    "read_image",
+    "to_grayscale",
+    "tonemap",
+    "write_exr",
+    "write_png",
     "Prescription",
     "PrescriptionError",
     "RaysFileError",
