@@ -121,7 +121,7 @@ def test_signed_distance_is_exact(blades, curvature):
     d = np.asarray(_sd(ap, p[:, 0], p[:, 1]))
     edge = _boundary_points(ap)
     brute = np.min(np.linalg.norm(p[:, None, :] - edge[None], axis=-1), axis=1)
-    np.testing.assert_allclose(np.abs(d), brute, atol=2e-4 * R)
+    np.testing.assert_allclose(np.abs(d), brute, atol=2e-5 * R)
     assert np.any(d < 0) and np.any(d > 0)
 
 
