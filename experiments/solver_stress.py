@@ -19,8 +19,10 @@ phone lenses at large field with the beam overfilling the stop. Counts per ray:
 - wrong_root: status OK but > `wrong_root_mm` from the reference's first hit, or OK where
   the reference has no hit inside the clear aperture (false OK);
 - outside_tol: status OK, error along the ray above the tolerance (1e-9 mm float64;
-  1e-6 mm float32 plus one float32 ulp of the largest of the hit's coordinates and |t|)
-  but below `wrong_root_mm`;
+  1e-6 mm float32 plus one float32 ulp of the largest of the hit's coordinates and |t|,
+  plus the float32 floor of evaluating the sag there, `_float32_floor`) but below
+  `wrong_root_mm`;
+- ambiguous (status 6): converged, but not certified as the first crossing;
 - not_bracketed (status 4), not_converged (status 5), lost (any other non-OK status where
   the reference has a valid hit: vignetted by a wrong root beyond the rim, ...);
 - grad_nan: rays with a non-finite derivative of t (local) w.r.t. c, k, the aspheric
@@ -46,8 +48,8 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 STRESS_DIR = ROOT / "configs" / "stress"
 DEFAULT_CONFIG = STRESS_DIR / "solver_stress.yaml"
 COUNTS = (
-    "nan", "diverged", "wrong_root", "outside_tol", "not_bracketed", "not_converged", "lost",
-    "grad_nan",
+    "nan", "diverged", "wrong_root", "outside_tol", "not_bracketed", "not_converged",
+    "ambiguous", "lost", "grad_nan",
 )  # fmt: skip
 
 
@@ -190,15 +192,15 @@ def _proxy(surf, kind):
     from jaxbokeh.solvers import build_proxy
 
     q = build_proxy(surf["c"], surf["k"], surf["powers"], surf["sd"], kind)
-    return q.curvature, q.lo, q.hi
+    return q.curvature, q.lo, q.hi, np.asarray(q.bend)
 
 
 def _per_ray_params(cases, surfaces, kind):
-    """Per-ray surface arrays (c, k, even, odd, pc, plo, phi, sd), float64."""
+    """Per-ray surface arrays (c, k, even, odd, pc, plo, phi, bend, sd), float64."""
     ne = max((p for s in surfaces.values() for p in s["powers"] if p % 2 == 0), default=2) // 2
     no = (max((p for s in surfaces.values() for p in s["powers"] if p % 2), default=-1) + 1) // 2
     proxies = {n: _proxy(s, kind) for n, s in surfaces.items()}
-    cols = [[] for _ in range(8)]
+    cols = [[] for _ in range(9)]
     for case in cases:
         s, q, m = surfaces[case["surface"]], proxies[case["surface"]], len(case["o"])
         even, odd = np.zeros(ne), np.zeros(no)
@@ -218,40 +220,69 @@ def run_local(cases, surfaces, solver, proxy_kind, dtype):
     import jax
     import jax.numpy as jnp
 
+    from jaxbokeh.solvers._proxy import RIM_EXTENSION
     from jaxbokeh.trace import asphere_hit, status
 
     o = np.concatenate([c["o"] for c in cases]).astype(dtype)
     d = np.concatenate([c["d"] for c in cases]).astype(dtype)
-    c, k, even, odd, pc, plo, phi, sd = (
+    c, k, even, odd, pc, plo, phi, pb, sd = (
         jnp.asarray(a, dtype) for a in _per_ray_params(cases, surfaces, proxy_kind)
     )
     tol = 1e-9 if dtype == np.float64 else 1e-4
 
     def one(theta, o, d, rest):
         c, k, even, oz = theta
-        pc, plo, phi, odd = rest
+        pc, plo, phi, pb, sd, odd = rest
+        bend = (pb, sd * RIM_EXTENSION)
         t, g, code = asphere_hit(
-            (o[0], o[1], o[2] + oz), (d[0], d[1], d[2]), (c, k, even, odd, pc, plo, phi),
+            (o[0], o[1], o[2] + oz), (d[0], d[1], d[2]), (c, k, even, odd, pc, plo, phi, bend),
             solver, tol,
         )  # fmt: skip
         return t, (t, g, code)
 
     @jax.jit
-    def run(o, d, c, k, even, odd, pc, plo, phi):
+    def run(o, d, c, k, even, odd, pc, plo, phi, pb, sd):
         theta = (c, k, even, jnp.zeros_like(c))
         grad = jax.vmap(jax.grad(one, has_aux=True))
-        gr, (t, g, code) = grad(theta, o, d, (pc, plo, phi, odd))
+        gr, (t, g, code) = grad(theta, o, d, (pc, plo, phi, pb, sd, odd))
         gfin = jnp.all(jnp.stack([jnp.all(jnp.isfinite(jnp.reshape(x, (x.shape[0], -1))), 1)
                                   for x in gr]), 0)  # fmt: skip
         return t, g, code, gfin
 
-    t, g, code, gfin = (np.asarray(x) for x in run(o, d, c, k, even, odd, pc, plo, phi))
+    t, g, code, gfin = (np.asarray(x) for x in run(o, d, c, k, even, odd, pc, plo, phi, pb, sd))
     hit = o.astype(np.float64) + t.astype(np.float64)[:, None] * d.astype(np.float64)
     outside = hit[:, 0] ** 2 + hit[:, 1] ** 2 > np.asarray(sd, np.float64) ** 2
     code = np.where(((code == status.OK) | (code == status.NOT_BRACKETED)) & outside,
                     status.VIGNETTED, code)  # fmt: skip
     code = np.where((code == status.OK) & (t < -1e-6), status.MISSED, code)
-    return dict(t=t, g=g, code=code, grad_finite=gfin, o=o, d=d, sd=np.asarray(sd, np.float64))
+    surf64 = (np.asarray(a, np.float64) for a in (c, k, even, odd))
+    floor = _float32_floor(hit, d.astype(np.float64), *surf64)
+    return dict(t=t, g=g, code=code, grad_finite=gfin, o=o, d=d, sd=np.asarray(sd, np.float64),
+                floor=floor)  # fmt: skip
+
+
+def _float32_floor(hit, d, c, k, even, odd):
+    """Root error (mm along the ray) that rounding the sag's terms in float32 alone causes.
+
+    f = z - sag(r) evaluated in float32 carries an error of about u (|z| + sum of |terms|)
+    (u = 2^-24, each term rounded once), and a root moves by that over |df/ds|. Steep
+    phone-lens polynomials cancel terms of ~30 mm to a sag of ~1 mm at the rim, so their
+    floor is several 1e-6 mm: no float32 solver can be closer there.
+    """
+    r2 = hit[:, 0] ** 2 + hit[:, 1] ** 2
+    q = np.sqrt(np.maximum(1 - (1 + k) * c * c * r2, 0))
+    terms = np.abs(c * r2 / (1 + q)) + np.abs(hit[:, 2])
+    slope = np.where(q > 0, c / np.where(q > 0, q, 1), 0)
+    for j in range(even.shape[1]):
+        terms = terms + np.abs(even[:, j]) * r2 ** (j + 1)
+        slope = slope + 2 * (j + 1) * even[:, j] * r2**j
+    rr = np.sqrt(r2)
+    for j in range(odd.shape[1]):
+        terms = terms + np.abs(odd[:, j]) * rr ** (2 * j + 1)
+        slope = slope + (2 * j + 1) * odd[:, j] * np.maximum(rr, 1e-300) ** (2 * j - 1)
+    dfds = np.abs(d[:, 2] - slope * (hit[:, 0] * d[:, 0] + hit[:, 1] * d[:, 1]))
+    dn = np.linalg.norm(d, axis=1)
+    return 2.0**-24 * terms / np.maximum(dfds, 1e-12) * dn
 
 
 def references(cases, surfaces, dtype):
@@ -269,11 +300,13 @@ def references(cases, surfaces, dtype):
     return np.concatenate(ts), np.concatenate(codes)
 
 
-def tolerance(dtype, hit, t, dn):
+def tolerance(dtype, hit, t, dn, floor=0.0):
+    """1e-9 mm (float64); float32: 1e-6 mm plus one ulp of the largest of the hit's
+    coordinates and |t|, plus the float32 floor of evaluating the sag (`_float32_floor`)."""
     if dtype == np.float64:
         return np.full(len(t), 1e-9)
     big = np.maximum(np.max(np.abs(hit), axis=1), np.abs(t) * dn)
-    return 1e-6 + np.spacing(big.astype(np.float32)).astype(np.float64)
+    return 1e-6 + np.spacing(big.astype(np.float32)).astype(np.float64) + floor
 
 
 def classify(res, ref_t, ref_code, dtype, wrong_mm, diverged_mm):
@@ -290,9 +323,9 @@ def classify(res, ref_t, ref_code, dtype, wrong_mm, diverged_mm):
     code = res["code"]
     ok = finite & (code == status.OK)
     err = np.abs(t - ref_t) * dn
-    tol = tolerance(dtype, hit, t, dn)
+    tol = tolerance(dtype, hit, t, dn, res.get("floor", 0.0))
     ref_ok = ref_code == HIT
-    claimed = finite & ((code == status.OK) | (code == status.NOT_CONVERGED))
+    claimed = finite & np.isin(code, (status.OK, status.NOT_CONVERGED, status.AMBIGUOUS))
     # a first hit within round-off of the rim may fall on either side of it
     ref_hit = o + ref_t[:, None] * d
     rim = (ref_code == OUTSIDE) & (np.hypot(ref_hit[:, 0], ref_hit[:, 1]) - res["sd"] <= 10 * tol)
@@ -303,9 +336,11 @@ def classify(res, ref_t, ref_code, dtype, wrong_mm, diverged_mm):
         outside_tol=ok & ref_ok & (err > tol) & (err <= wrong_mm),
         not_bracketed=code == status.NOT_BRACKETED,
         not_converged=code == status.NOT_CONVERGED,
+        ambiguous=code == status.AMBIGUOUS,
         grad_nan=~res["grad_finite"],
     )
-    lab["lost"] = ref_ok & ~ok & ~lab["not_bracketed"] & ~lab["not_converged"] & finite
+    flagged = lab["not_bracketed"] | lab["not_converged"] | lab["ambiguous"]
+    lab["lost"] = ref_ok & ~ok & ~flagged & finite
     lab["err"] = np.where(ok & ref_ok, err, 0.0)
     return lab
 
@@ -400,7 +435,8 @@ def classify_lens(out, ref_pos, ref_valid, dtype, wrong_mm):
         outside_tol=int(np.sum(ok & ref_valid & (err > tol) & (err <= wrong_mm))),
         not_bracketed=int(np.sum(code == 4)),
         not_converged=int(np.sum(code == 5)),
-        lost=int(np.sum(ref_valid & ~ok & (code != 4) & (code != 5))),
+        ambiguous=int(np.sum(code == 6)),
+        lost=int(np.sum(ref_valid & ~ok & ~np.isin(code, (4, 5, 6)))),
         grad_nan=out.get("grad_nonfinite", 0),
         ok=int(np.sum(ok)),
         ref_valid=int(np.sum(ref_valid)),

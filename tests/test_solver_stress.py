@@ -146,27 +146,14 @@ def test_default_solver_no_nan_on_the_stress_set(exp, small, dtype):
     assert counts["nan"] == 0 and counts["grad_nan"] == 0 and counts["diverged"] == 0, counts
 
 
-_F32 = (
-    "FalsePosition(2) float32: a rim ray of phone4 surface 8 is OK but 1.5e-6 mm off "
-    "(> 1e-6 + 1 ulp)"
-)
-_F64 = (
-    "FalsePosition(4) float64: a meridional ray crossing the wavy surface 3 times inside the "
-    "proxy bracket is OK on the third root (t = 10.60 vs first hit 8.67 mm)"
-)
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize(
-    "dtype",
-    [
-        pytest.param(np.float32, marks=pytest.mark.xfail(strict=True, reason=_F32)),
-        pytest.param(np.float64, marks=pytest.mark.xfail(strict=True, reason=_F64)),
-    ],
-    ids=["float32", "float64"],
-)
+@pytest.mark.parametrize("dtype", [np.float32, np.float64], ids=["float32", "float64"])
 def test_default_solver_ok_rays_within_tolerance(exp, small, dtype):
-    """Every ray the default reports OK is within tolerance of the reference first hit."""
+    """Every ray the default reports OK is within tolerance of the reference first hit.
+
+    Before the first-crossing certificate, float64 returned a ray crossing the wavy surface
+    three times on its third root with status OK; the float32 tolerance includes the floor
+    of evaluating the sag in float32 (phone-lens rims cancel terms of ~30 mm)."""
     cfg, surfaces, cases = small
     solver = DEFAULT_SOLVER[jnp.dtype(dtype)]
     res = exp.run_local(cases, surfaces, solver, "sphere", np.dtype(dtype))

@@ -10,7 +10,7 @@ import numpy as np
 
 from jaxbokeh.glass._dispersion import constant_coefficients
 from jaxbokeh.lens._system import LensSystem
-from jaxbokeh.solvers._proxy import build_proxy
+from jaxbokeh.solvers._proxy import BEND_KNOTS, build_proxy
 
 if TYPE_CHECKING:  # a plain dataclass; the numerics never import the file layer
     from jaxbokeh.io._prescription import Prescription
@@ -60,6 +60,7 @@ def lens_from_prescription(
     pc = np.array([0.0 if q is None else q.curvature for q in proxies])
     plo = np.array([0.0 if q is None else q.lo for q in proxies])
     phi = np.array([0.0 if q is None else q.hi for q in proxies])
+    pb = np.array([np.zeros(BEND_KNOTS) if q is None else q.bend for q in proxies])
     arr = lambda v: jnp.asarray(np.asarray(v, np.float64), dtype)  # noqa: E731
     return LensSystem(
         curvature=arr([x.curvature for x in s]),
@@ -76,6 +77,7 @@ def lens_from_prescription(
         proxy_curvature=arr(pc),
         proxy_lo=arr(plo),
         proxy_hi=arr(phi),
+        proxy_bend=arr(pb),
         aspheric=jnp.asarray([x.is_aspheric for x in s]),
         iterations=jnp.zeros((len(s),), jnp.int32),
         tolerance=arr(np.zeros(len(s))),
@@ -99,13 +101,20 @@ def rebuild_proxies(lens: LensSystem, kind: str = "sphere") -> LensSystem:
     even, odd = np.asarray(lens.even, np.float64), np.asarray(lens.odd, np.float64)
     sd = np.asarray(lens.semi_diameter, np.float64)
     pc, plo, phi = (np.zeros(lens.num_surfaces) for _ in range(3))
+    pb = np.zeros((lens.num_surfaces, BEND_KNOTS))
     flags = np.array([bool(np.any(even[i]) or np.any(odd[i])) for i in range(lens.num_surfaces)])
     for i in np.nonzero(flags)[0]:
         coeffs = {2 * (j + 1): a for j, a in enumerate(even[i]) if a}
         coeffs |= {2 * j + 1: a for j, a in enumerate(odd[i]) if a}
         q = build_proxy(c[i], k[i], coeffs, sd[i], kind)
-        pc[i], plo[i], phi[i] = q.curvature, q.lo, q.hi
+        pc[i], plo[i], phi[i], pb[i] = q.curvature, q.lo, q.hi, q.bend
     dt = lens.dtype
-    new = (jnp.asarray(pc, dt), jnp.asarray(plo, dt), jnp.asarray(phi, dt), jnp.asarray(flags))
-    where = lambda l: (l.proxy_curvature, l.proxy_lo, l.proxy_hi, l.aspheric)  # noqa: E731
+    new = tuple(jnp.asarray(a, dt) for a in (pc, plo, phi, pb)) + (jnp.asarray(flags),)
+    where = lambda l: (  # noqa: E731
+        l.proxy_curvature,
+        l.proxy_lo,
+        l.proxy_hi,
+        l.proxy_bend,
+        l.aspheric,
+    )
     return eqx.tree_at(where, lens, new)

@@ -33,7 +33,9 @@ class LensSystem(eqx.Module):
     and `glass` (S, 15) catalog dispersion coefficients (`jaxbokeh.glass`), used where
     `catalog` is set; elsewhere the index follows the n_d/V_d model (`ndvd_index`).
     Proxy spheres for the aspheric bracket (`proxy_*`) are built offline in float64 and
-    are not differentiated. `aspheric` flags surfaces that need the iterative solver;
+    are not differentiated; `proxy_bend` bounds each asphere's curvature as a function of
+    radius (it certifies that a solved hit is the ray's first crossing). `aspheric` flags
+    surfaces that need the iterative solver;
     `iterations` holds per-surface solver iteration counts chosen for a tolerance
     (`jaxbokeh.tune_lens`; used by `trace` when `tuned` and no solver is given) and
     `tolerance` the largest final Newton step (mm) of a converged hit per surface (0: the
@@ -54,6 +56,7 @@ class LensSystem(eqx.Module):
     proxy_curvature: Float[Array, " s"]
     proxy_lo: Float[Array, " s"]
     proxy_hi: Float[Array, " s"]
+    proxy_bend: Float[Array, "s knots"]
     aspheric: Bool[Array, " s"]
     iterations: Int[Array, " s"]
     tolerance: Float[Array, " s"]

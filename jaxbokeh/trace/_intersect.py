@@ -12,6 +12,20 @@ Aspheres: the two proxy spheres are hit in closed form, giving a bracket on whic
 f(s) = z(s) - sag(r(s)) changes sign; a fixed-iteration solver (`jaxbokeh.solvers`)
 runs under `stop_gradient` and one Newton step at its root carries the derivative
 (implicit-function theorem: ds/dtheta = -(df/dtheta) / (df/ds)).
+
+First crossing. A bracket [0, w] with f(0) <= 0 <= f(w) holds an odd number of roots; a
+grazing ray can cross a wavy surface three times inside it and the solver may converge on
+any of them. With the proxy's bound `bend` on the surface curvature, |f''| <= M =
+bend (dx^2 + dy^2) along the ray, so f(s) <= f(0) (1 - s/s0) + M s (s0 - s) / 2 on [0, s0]
+and f < 0 before the root s0 whenever M s0^2 / 2 < -f(0): then s0 is the first crossing.
+M comes from the proxy's curvature envelope at the largest radius the segment reaches.
+A converged ray that fails this test is `AMBIGUOUS` (a status, not a possibly wrong hit).
+
+With the envelope the bracket is also clipped to the cylinder r <= r_out over which the
+envelope holds (steep rays otherwise meet the back proxy far beyond the rim, where the
+polynomial is meaningless). A ray that leaves the cylinder with f < 0 at both ends either
+never crosses inside (then it is vignetted) or crosses twice; the same bound decides which
+is possible, and a possible double crossing is `AMBIGUOUS`.
 """
 
 from __future__ import annotations
@@ -64,15 +78,53 @@ def conic_normal_slope(o, d, t, c, k):
     return p, g
 
 
+def _bend_along(bend, ray, length):
+    """Bound on |f''| along the ray's segment [0, length] from (px, py): the curvature
+    envelope at the segment's largest radius (at an end: r is convex along a line) x
+    (dx^2 + dy^2)."""
+    table, r_out = bend
+    px, py, dx, dy = ray
+    r2 = jnp.maximum(px * px + py * py, (px + length * dx) ** 2 + (py + length * dy) ** 2)
+    knots = table.shape[-1]
+    pos = jnp.sqrt(r2) / jnp.where(r_out > 0, r_out, 1) * knots
+    j = jnp.clip(jnp.floor(pos), 0, knots - 1).astype(jnp.int32)
+    m = jnp.where(pos < knots, table[j], jnp.inf)
+    return m * (dx * dx + dy * dy)
+
+
+def _cylinder(px, py, dx, dy, radius):
+    """Interval (s_in, s_out) of s where |(px, py) + s (dx, dy)| <= radius (empty: in > out)."""
+    a = dx * dx + dy * dy
+    b = px * dx + py * dy
+    c = px * px + py * py - radius * radius
+    disc = b * b - a * c
+    meets = (a > 0) & (disc >= 0)
+    sq = jnp.sqrt(jnp.where(meets, disc, 0))
+    aa = jnp.where(meets, a, 1)
+    # no cancellation: the root with |b| + sq, then the other from the product c / a
+    q = -(b + jnp.where(b >= 0, sq, -sq))
+    r1, r2 = q / aa, jnp.where(q != 0, c / jnp.where(q != 0, q, 1), 0)  # q = 0: double 0
+    s_in, s_out = jnp.minimum(r1, r2), jnp.maximum(r1, r2)
+    axial_inside = (a == 0) & (c <= 0)
+    s_in = jnp.where(meets, s_in, jnp.where(axial_inside, -jnp.inf, jnp.inf))
+    s_out = jnp.where(meets, s_out, jnp.where(axial_inside, jnp.inf, -jnp.inf))
+    return s_in, s_out
+
+
 def asphere_hit(o, d, surf, solver, tol, implicit=True):
     """Hit distance t, g = (dz/dr)/r at the hit, and a status code, on an asphere.
 
-    `surf` is (c, k, even, odd, proxy_c, proxy_lo, proxy_hi); `tol` (mm) bounds the final
-    Newton step for a converged ray. `implicit=False` differentiates through the solver's
-    iterations instead of stopping them (for benchmarks of the two gradient treatments).
+    `surf` is (c, k, even, odd, proxy_c, proxy_lo, proxy_hi[, (proxy_bend, r_out)]) with
+    r_out = semi-diameter x `jaxbokeh.solvers._proxy.RIM_EXTENSION`, the outer radius of
+    the curvature envelope `proxy_bend`; `tol` (mm) bounds the final Newton step for a
+    converged ray. With the envelope (and a bracketing solver) a converged hit that cannot
+    be certified as the ray's first crossing is `AMBIGUOUS`. `implicit=False`
+    differentiates through the solver's iterations instead of stopping them (for
+    benchmarks of the two gradient treatments).
     """
     stop = jax.lax.stop_gradient if implicit else (lambda x: x)
-    c, k, even, odd, pc, plo, phi = surf
+    c, k, even, odd, pc, plo, phi = surf[:7]
+    bend = surf[7] if len(surf) > 7 else None  # (curvature envelope, its outer radius)
     ox, oy, oz = o
     dx, dy, dz = d
     zero = jnp.zeros_like(pc)
@@ -91,23 +143,49 @@ def asphere_hit(o, d, surf, solver, tol, implicit=True):
     frozen = stop(args)
     fn = lambda s: f(s, *frozen)[0]  # noqa: E731
     dfn = lambda s: f(s, *frozen)  # noqa: E731
-    width = tb - ta
-    fa, fb = fn(jnp.zeros_like(width)), fn(width)
-    bracketed = fa_ok & fb_ok & (fa <= 0) & (fb >= 0)
+    lo, hi = jnp.zeros_like(ta), tb - ta
+    ends = fa_ok & fb_ok
+    cut = jnp.zeros_like(ends)
+    if bend is not None:  # keep the bracket inside the cylinder r <= r_out (the envelope's)
+        s_in, s_out = stop(_cylinder(px, py, dx, dy, bend[1]))
+        hi_c = jnp.where(fb_ok, jnp.minimum(hi, s_out), s_out)
+        cut = hi_c < jnp.where(fb_ok, hi, jnp.inf)
+        lo = jnp.maximum(lo, s_in)
+        ends = fa_ok & (lo < hi_c) & jnp.isfinite(hi_c)
+        lo, hi = jnp.where(ends, lo, 0), jnp.where(ends, hi_c, hi)
+    fa, fb = fn(lo), fn(hi)
+    bracketed = ends & (fa <= 0) & (fb >= 0)
     s_vertex = stop(-pz / jnp.where(dz != 0, dz, 1))  # crossing of the vertex plane z = 0
-    s0 = stop(solver.solve(fn, jnp.zeros_like(width), width, fa, fb, dfn=dfn, s_vertex=s_vertex))
+    s0 = stop(solver.solve(fn, lo, hi, fa, fb, dfn=dfn, s_vertex=s_vertex))
     if not solver.needs_bracket:  # e.g. Newton from the vertex plane: its own test decides
         bracketed = jnp.ones_like(bracketed)
     val, der = f(s0, *args)
     step = _safe_div(val, der)
-    inside = (s0 - step >= jnp.minimum(0, width)) & (s0 - step <= jnp.maximum(0, width))
+    inside = (s0 - step >= jnp.minimum(lo, hi)) & (s0 - step <= jnp.maximum(lo, hi))
     if not solver.needs_bracket:
         inside = jnp.ones_like(inside)
     # outside the bracket keep s0 but still carry the implicit derivative
     s = jnp.where(inside, s0 - step, s0 - step + jax.lax.stop_gradient(step))
     converged = jnp.abs(jax.lax.stop_gradient(step)) <= tol
-    code = jnp.where(bracketed, jnp.where(converged, st.OK, st.NOT_CONVERGED), st.NOT_BRACKETED)
+    code = jnp.where(converged, st.OK, st.NOT_CONVERGED)
+    if bend is not None and solver.needs_bracket:
+        length = jnp.maximum(s0, jax.lax.stop_gradient(s0 - step)) - lo
+        m = stop(_bend_along(bend, (px + lo * dx, py + lo * dy, dx, dy), length))
+        first = m * length * length <= -2 * fa
+        code = jnp.where(converged & ~first, st.AMBIGUOUS, code)
+    code = jnp.where(bracketed, code, st.NOT_BRACKETED)
     t = jnp.where(bracketed, ta + s, ta)
+    if bend is not None:
+        # the ray leaves the envelope's cylinder with f < 0 at both ends: either it never
+        # crosses inside (report the exit; the tracer calls it vignetted) or it crosses
+        # twice, which the bound cannot rule out (AMBIGUOUS)
+        leaves = ends & cut & (fa <= 0) & (fb < 0)
+        length = hi - lo
+        m = stop(_bend_along(bend, (px + lo * dx, py + lo * dy, dx, dy), length)) * length**2
+        u = jnp.clip(0.5 + _safe_div(fb - fa, m), 0, 1)
+        crossing = fa * (1 - u) + fb * u + 0.5 * m * u * (1 - u) >= 0
+        code = jnp.where(leaves & crossing, st.AMBIGUOUS, code)
+        t = jnp.where(leaves & ~crossing, ta + hi, t)
     x, y = ox + t * dx, oy + t * dy
     _, g = sag_and_slope(x * x + y * y, c, k, even, odd)
     return t, g, code

@@ -6,6 +6,7 @@ VIGNETTED = 2  #: hit outside a surface's semi-diameter (the stop included)
 TIR = 3  #: total internal reflection at a surface
 NOT_BRACKETED = 4  #: the proxy surfaces did not bracket an aspheric hit
 NOT_CONVERGED = 5  #: the fixed-iteration solve left a residual step above tolerance
+AMBIGUOUS = 6  #: converged, but the hit may not be the ray's first crossing of the surface
 
 NAMES = {
     OK: "ok",
@@ -14,4 +15,5 @@ NAMES = {
     TIR: "total internal reflection",
     NOT_BRACKETED: "not bracketed",
     NOT_CONVERGED: "not converged",
+    AMBIGUOUS: "ambiguous (maybe not the first crossing)",
 }

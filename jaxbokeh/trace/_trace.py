@@ -25,6 +25,7 @@ from jax.sharding import Mesh, PartitionSpec as P
 from jaxbokeh.glass._dispersion import basis_index, ndvd_coefficients, wavelength_basis
 from jaxbokeh.lens._system import LensSystem
 from jaxbokeh.solvers._false_position import AbstractBracketSolver, FalsePosition
+from jaxbokeh.solvers._proxy import RIM_EXTENSION
 from jaxbokeh.trace import _status as st
 from jaxbokeh.trace._intersect import asphere_hit, conic_normal_slope, quadric_hit
 from jaxbokeh.trace._rays import Rays, TraceResult
@@ -54,8 +55,10 @@ def _refract(d, nrm, mu):
     return (mu * dx + a * nx, mu * dy + a * ny, mu * dz + a * nz), tir
 
 
-def _hit(o, d, surf, solvers, tol, implicit):
-    c, k, even, odd, pc, plo, phi, asph, iters, tol_s = surf
+def _hit(o, d, surf, solvers, tol, hit_options):
+    c, k, even, odd, pc, plo, phi, pb, asph, iters, tol_s = surf
+    implicit, certify = hit_options
+    geometry = (c, k, even, odd, pc, plo, phi) + ((pb,) if certify else ())
     tol = jnp.where(tol_s > 0, tol_s, tol)  # a tuned lens's own per-surface tolerance
 
     def closed_form(_):
@@ -64,7 +67,7 @@ def _hit(o, d, surf, solvers, tol, implicit):
         return t, g, jnp.where(found, st.OK, st.MISSED)
 
     def with_solver(solver):
-        return lambda _: asphere_hit(o, d, (c, k, even, odd, pc, plo, phi), solver, tol, implicit)
+        return lambda _: asphere_hit(o, d, geometry, solver, tol, implicit)
 
     if len(solvers) == 1:
         iterative = with_solver(solvers[0])
@@ -75,10 +78,10 @@ def _hit(o, d, surf, solvers, tol, implicit):
     return jax.lax.cond(asph, iterative, closed_form, None)
 
 
-def _step(solver, tol, record, implicit, basis, carry, surf):
+def _step(solver, tol, record, hit_options, basis, carry, surf):
     # fail = status + 8 (surface + 1) of the first failure, 0 while the ray is alive
     x, y, z, dx, dy, dz, opl, fail, index, n1 = carry
-    c, k, even, odd, pc, plo, phi, asph, iters, tol_s, sd, t_prev, medium, vertex = surf
+    c, k, even, odd, pc, plo, phi, pb, asph, iters, tol_s, sd, t_prev, medium, vertex = surf
     if basis is None:  # monochromatic: the index after the surface, evaluated once
         n2 = medium
     else:  # per ray: catalog formula or the n_d/V_d model n = a + b / lambda^2 + c / lambda^4
@@ -88,8 +91,8 @@ def _step(solver, tol, record, implicit, basis, carry, surf):
         n2 = jnp.where(cat, basis_index(glass, lam2, powers), n_model)
     z = z - t_prev
     o, d = (x, y, z), (dx, dy, dz)
-    surf_hit = (c, k, even, odd, pc, plo, phi, asph, iters, tol_s)
-    t, g, code = _hit(o, d, surf_hit, solver, tol, implicit)
+    surf_hit = (c, k, even, odd, pc, plo, phi, (pb, sd * RIM_EXTENSION), asph, iters, tol_s)
+    t, g, code = _hit(o, d, surf_hit, solver, tol, hit_options)
     hx, hy, hz = x + t * dx, y + t * dy, z + t * dz
     r2 = hx * hx + hy * hy
     outside = r2 > sd * sd  # outside the clear aperture wins over a hit behind the ray
@@ -159,11 +162,14 @@ def _trace_chunk(lens, origins, d, lam, status, solver, tolerance, record_path, 
     t_prev = jnp.concatenate([zero, lens.thickness[:-1]])
     xs = (
         lens.curvature, lens.conic, lens.even, lens.odd, lens.proxy_curvature, lens.proxy_lo,
-        lens.proxy_hi, lens.aspheric, lens.iterations, lens.tolerance, lens.semi_diameter,
+        lens.proxy_hi, lens.proxy_bend, lens.aspheric, lens.iterations, lens.tolerance,
+        lens.semi_diameter,
         t_prev, medium, lens.vertices,
     )  # fmt: skip
-    implicit, remat, unroll = options
-    step = lambda cr, s: _step(solver, tolerance, record_path, implicit, basis, cr, s)  # noqa: E731
+    implicit, remat, unroll, certify = options
+    step = lambda cr, s: _step(  # noqa: E731
+        solver, tolerance, record_path, (implicit, certify), basis, cr, s
+    )
     if remat:  # recompute the step in the backward pass instead of storing its residuals
         step = jax.checkpoint(step)
     carry, path = jax.lax.scan(step, carry, xs, unroll=unroll)
@@ -196,6 +202,7 @@ def trace(
     implicit_gradient: bool = True,
     checkpoint: bool = True,
     unroll: int | bool = 1,
+    certify: bool = True,
 ) -> TraceResult:
     """Trace rays from object space through every surface to the image plane.
 
@@ -217,6 +224,10 @@ def trace(
         checkpoint: rematerialise each surface step in the backward pass.
         unroll: `lax.scan` unrolling over surfaces (True: fully unrolled, as a Python loop
             would be; for benchmarks).
+        certify: clip each aspheric bracket to the surface's aperture cylinder and flag a
+            hit that the curvature bound cannot prove to be the ray's first crossing as
+            `AMBIGUOUS` (`asphere_hit`); False skips both (faster; a grazing ray may then
+            come back OK on a later crossing).
 
     Returns:
         `TraceResult` at the image plane, global frame, with a per-ray status.
@@ -247,7 +258,7 @@ def trace(
 
     def run(shared, args):
         lens, lam = shared
-        options = (implicit_gradient, checkpoint, unroll)
+        options = (implicit_gradient, checkpoint, unroll, certify)
 
         def fn(a):
             o, dd, s0 = a[:3]

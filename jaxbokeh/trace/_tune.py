@@ -31,6 +31,7 @@ import numpy as np
 from jaxbokeh.lens._paraxial import paraxial
 from jaxbokeh.lens._system import LensSystem
 from jaxbokeh.solvers._false_position import FalsePosition
+from jaxbokeh.solvers._proxy import RIM_EXTENSION
 from jaxbokeh.trace._intersect import asphere_hit
 from jaxbokeh.trace._rays import Rays
 from jaxbokeh.trace._trace import MAX_TUNED_ITERATIONS, trace
@@ -242,7 +243,7 @@ def tune_lens(
             jnp.asarray(v, dtype)
             for v in (c, k, even, odd, lens.proxy_curvature[i], lens.proxy_lo[i],
                       lens.proxy_hi[i])
-        )  # fmt: skip
+        ) + ((lens.proxy_bend[i], lens.semi_diameter[i] * RIM_EXTENSION),)  # fmt: skip
         t_all, _, code_all = all_counts(o_j, d_j, surf, jnp.asarray(tol_i, dtype))
         ts = {kk: np.asarray(t_all[kk - 1], np.float64) for kk in counts}
         all_ok = {kk: bool(np.all(np.asarray(code_all[kk - 1]) == 0)) for kk in counts}
