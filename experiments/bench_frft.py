@@ -1,0 +1,224 @@
+"""Speed and accuracy of `jaxbokeh.fourier.frft2`, every method, vs torch-frft when installed.
+
+Input: an N x N separable generalized Gaussian (c = 0.6 - 0.4i, shifted and modulated on
+each axis, so it has a closed-form FrFT), complex64; order alpha (default 0.15, the bokeh
+range). For each size and method:
+
+* forward: `frft2(x, alpha, method=m)`;
+* grad: `jax.grad` of sum(w |frft2(x, a)|^2) with respect to x and a (one backward pass);
+
+time = median of `repeats` calls after the first (the first, minus the median, is
+reported as compile time). Error = relative L2 of the forward output against the closed
+form (float64 reference). The dense methods ("matrix", "direct", "dfrft") are O(N^3) and
+run only up to `dense_max`.
+
+When `torch` and `torch-frft` are importable (optional, never a dependency), the same
+complex64 input goes through `torch_frft.frft_module.frft` along dim -1 then -2 in the same
+process, with its time and error; otherwise that row is skipped and the markdown says so.
+
+    python experiments/bench_frft.py [--sizes 512 1024] [--repeats 10] [--torch-max 1024]
+                                     [--quick] [--out DIR]
+
+On the 2-core CI CPU the full run (512, 1024, 2048, repeats 6, torch-frft at all sizes)
+takes about 5 minutes, 3 of them in torch-frft at 2048.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import importlib.metadata
+import json
+import os
+import pathlib
+import platform
+import statistics
+import time
+
+import numpy as np
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+GAUSS = ((0.6 - 0.4j, 0.8, -0.5), (1.0, -0.4, 0.3))  # (c, x0, nu0) along y and x
+
+
+def _timed(fn, repeats, sync):
+    times = []
+    for _ in range(repeats + 1):
+        t0 = time.perf_counter()
+        out = sync(fn())
+        times.append(time.perf_counter() - t0)
+    med = statistics.median(times[1:])
+    return dict(median_ms=1e3 * med, compile_s=max(times[0] - med, 0.0),
+                runs_ms=[1e3 * t for t in times[1:]]), out  # fmt: skip
+
+
+def _problem(n, alpha):
+    import jax.numpy as jnp
+
+    from jaxbokeh.fourier import centred_grid, closed_forms as cf
+
+    x = centred_grid(n, jnp.float64)
+    fy, fx = (cf.gaussian(x, *g) for g in GAUSS)
+    ry, rx = (cf.gaussian_frft(x, alpha, *g) for g in GAUSS)
+    img = np.asarray(fy)[:, None] * np.asarray(fx)[None, :]
+    ref = np.asarray(ry)[:, None] * np.asarray(rx)[None, :]
+    return img.astype(np.complex64), ref
+
+
+def _rel(a, ref):
+    a = np.asarray(a, np.complex128)
+    return float(np.linalg.norm(a - ref) / np.linalg.norm(ref))
+
+
+def bench_jax(n, alpha, methods, dense_max, repeats, log):
+    import jax
+    import jax.numpy as jnp
+
+    from jaxbokeh.fourier import frft2
+
+    img, ref = _problem(n, alpha)
+    x = jnp.asarray(img)
+    a = jnp.float32(alpha)
+    w = jnp.asarray(np.linspace(0.5, 1.5, n * n).reshape(n, n), jnp.float32)
+    rows = []
+    for m in methods:
+        if m != "chirp" and n > dense_max:
+            continue
+        fwd = jax.jit(lambda x, a, m=m: frft2(x, a, method=m))
+        loss = lambda x, a, m=m: jnp.sum(w * jnp.abs(frft2(x, a, method=m)) ** 2)  # noqa: E731
+        grad = jax.jit(jax.grad(loss, argnums=(0, 1)))
+        t_f, out = _timed(lambda f=fwd: f(x, a), repeats, jax.block_until_ready)
+        rows.append(dict(engine="jaxbokeh", method=m, n=n, mode="forward",
+                         rel_l2=_rel(out, ref), **t_f))  # fmt: skip
+        t_g, _ = _timed(lambda g=grad: g(x, a), max(repeats // 2, 2), jax.block_until_ready)
+        rows.append(dict(engine="jaxbokeh", method=m, n=n, mode="grad", rel_l2=None, **t_g))
+        log(f"{n:5d} {m:7s} fwd {t_f['median_ms']:9.2f} ms  grad {t_g['median_ms']:9.2f} ms"
+            f"  rel L2 {rows[-2]['rel_l2']:.2e}")  # fmt: skip
+    return rows
+
+
+def _torch_frft():
+    try:
+        import torch
+        from torch_frft.frft_module import frft
+    except ImportError:
+        return None
+    return torch, frft
+
+
+def bench_torch(n, alpha, repeats, log):
+    found = _torch_frft()
+    if found is None:
+        return []
+    torch, frft = found
+    img, ref = _problem(n, alpha)
+    x = torch.from_numpy(img)
+    with torch.no_grad():
+        t_f, out = _timed(lambda: frft(frft(x, alpha, dim=-1), alpha, dim=-2), repeats, lambda o: o)
+    rows = [dict(engine="torch-frft", method="frft dim -1, -2", n=n, mode="forward",
+                 rel_l2=_rel(out.numpy(), ref), **t_f)]  # fmt: skip
+    xg = x.clone().requires_grad_(True)
+    ag = torch.tensor(alpha, requires_grad=True)
+    wt = torch.from_numpy(np.linspace(0.5, 1.5, n * n).reshape(n, n).astype(np.float32))
+
+    def step():
+        loss = torch.sum(wt * torch.abs(frft(frft(xg, ag, dim=-1), ag, dim=-2)) ** 2)
+        return torch.autograd.grad(loss, (xg, ag))
+
+    t_g, _ = _timed(step, max(repeats // 2, 2), lambda o: o)
+    rows.append(dict(engine="torch-frft", method="frft dim -1, -2", n=n, mode="grad",
+                     rel_l2=None, **t_g))  # fmt: skip
+    log(f"{n:5d} torch   fwd {t_f['median_ms']:9.2f} ms  grad {t_g['median_ms']:9.2f} ms"
+        f"  rel L2 {rows[0]['rel_l2']:.2e}")  # fmt: skip
+    return rows
+
+
+def _meta(args, have_torch):
+    import jax
+
+    meta = dict(
+        date=datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+        jax=jax.__version__, devices=[str(d) for d in jax.devices()],
+        machine=platform.machine(), cpu_count=os.cpu_count(),
+        load_average=os.getloadavg()[0], alpha=args.alpha, dtype="complex64",
+        repeats=args.repeats, input="separable generalized Gaussian " + repr(GAUSS),
+    )  # fmt: skip
+    if have_torch:
+        meta["torch"] = importlib.metadata.version("torch")
+        meta["torch_frft"] = importlib.metadata.version("torch-frft")
+    return meta
+
+
+def _markdown(res) -> str:
+    m = res["meta"]
+    torch_note = (
+        f"torch {m['torch']}, torch-frft {m['torch_frft']} (same input, same process)"
+        if "torch" in m
+        else "torch-frft not installed: its rows are skipped"
+    )
+    lines = [
+        "# jaxbokeh FrFT benchmark (experiments/bench_frft.py)",
+        "",
+        f"{m['date']}; jax {m['jax']} on {', '.join(m['devices'])} ({m['cpu_count']} CPU cores, "
+        f"load average {m['load_average']:.1f} at start, {m['load_average_end']:.1f} at end); "
+        f"{torch_note}. frft2 of an N x N complex64 {m['input']} at alpha = {m['alpha']}; "
+        f"median of {m['repeats']} warm runs (grad: half as many), compile = first call minus "
+        "median. grad: d/dx and d/dalpha of sum(w |F^a x|^2). rel L2: forward output vs the "
+        "closed form.",
+        "",
+        "| N | engine | method | mode | median ms | compile s | rel L2 |",
+        "|---:|---|---|---|---:|---:|---:|",
+    ]
+    for r in res["rows"]:
+        err = "" if r["rel_l2"] is None else f"{r['rel_l2']:.2e}"
+        lines.append(f"| {r['n']} | {r['engine']} | {r['method']} | {r['mode']} | "
+                     f"{r['median_ms']:.2f} | {r['compile_s']:.2f} | {err} |")  # fmt: skip
+    speed = [_ratio(res["rows"], n) for n in sorted({r["n"] for r in res["rows"]})]
+    speed = [s for s in speed if s]
+    if speed:
+        lines += ["", "torch-frft median / jaxbokeh chirp median (forward): " + ", ".join(speed)]
+    return "\n".join(lines) + "\n"
+
+
+def _ratio(rows, n):
+    pick = {(r["engine"], r["mode"]): r for r in rows if r["n"] == n and r["method"] in
+            ("chirp", "frft dim -1, -2")}  # fmt: skip
+    if ("torch-frft", "forward") not in pick or ("jaxbokeh", "forward") not in pick:
+        return None
+    t, j = pick[("torch-frft", "forward")], pick[("jaxbokeh", "forward")]
+    return f"N={n}: {t['median_ms'] / j['median_ms']:.1f}x"
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--sizes", type=int, nargs="+", default=[512, 1024, 2048])
+    p.add_argument("--methods", nargs="+", default=["chirp", "matrix", "direct", "dfrft"])
+    p.add_argument("--dense-max", type=int, default=1024)
+    p.add_argument("--alpha", type=float, default=0.15)
+    p.add_argument("--repeats", type=int, default=10)
+    p.add_argument("--no-torch", action="store_true")
+    p.add_argument("--torch-max", type=int, default=4096, help="largest N for torch-frft")
+    p.add_argument("--quick", action="store_true", help="64 and 128 only, 2 repeats")
+    p.add_argument("--out", type=pathlib.Path, default=ROOT / "figures")
+    args = p.parse_args(argv)
+    if args.quick:
+        args.sizes, args.repeats = [64, 128], 2
+    import jax
+
+    jax.config.update("jax_enable_x64", True)  # float64 references; the data path is complex64
+    have_torch = not args.no_torch and _torch_frft() is not None
+    res = dict(meta=_meta(args, have_torch), rows=[])
+    for n in args.sizes:
+        res["rows"] += bench_jax(n, args.alpha, args.methods, args.dense_max, args.repeats, print)
+        if have_torch and n <= args.torch_max:
+            res["rows"] += bench_torch(n, args.alpha, args.repeats, print)
+    res["meta"]["load_average_end"] = os.getloadavg()[0]
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "bench_frft.json").write_text(json.dumps(res, indent=1) + "\n")
+    (args.out / "bench_frft.md").write_text(_markdown(res))
+    print(_markdown(res))
+    return res
+
+
+if __name__ == "__main__":
+    main()
