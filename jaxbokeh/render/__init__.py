@@ -8,12 +8,15 @@ from jaxbokeh.render._aperture import (
     TextureAperture,
     edge_ramp,
 )
+from jaxbokeh.render._raster import Sensor, rasterize
 
 __all__ = [
     "AbstractAperture",
     "AbstractShapeAperture",
     "CircularAperture",
     "PolygonAperture",
+    "Sensor",
     "TextureAperture",
     "edge_ramp",
+    "rasterize",
 ]

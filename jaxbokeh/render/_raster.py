@@ -1,0 +1,395 @@
+"""Flux-exact, differentiable rasterization of a traced ray grid onto the sensor.
+
+Following Hullin et al. 2011 and Joo et al. 2016, the rays of an N x M entrance grid
+(pupil or entrance plane) are joined into triangles, two per grid cell (split along the
+(i, j)-(i+1, j+1) diagonal), and each triangle whose three rays are valid carries
+
+    E = a (w0 + w1 + w2) / 3,
+
+a = its area on the entrance grid (half the cell area), w_k = energy per unit entrance area
+at its rays (radiance x transmission). E is spread uniformly over the triangle's image on
+the sensor, so the irradiance follows the ray density: high where rays bunch into
+caustics, low where they spread out. Folded (flipped) triangles carry their energy too.
+
+Coverage is exact (a box filter: anti-aliased, no sampling noise). By Green's theorem the
+area of a triangle inside pixel (r, c) is, over its directed edges e (pixel units, x =
+column, y = row coordinate),
+
+    area = - sum_e int_{x in [c, c + 1]} clamp(y_e(x) - r, 0, 1) dx,
+
+in closed form per edge and pixel. Its derivative is Reynolds' transport theorem (a custom
+JVP): moving edge a -> b changes the area in a pixel by the normal velocity integrated over
+the part of the edge inside it. Each triangle is evaluated on a K x K footprint of pixels
+(K = `footprint`) and scatter-added (one windowed scatter per chunk of grid rows).
+
+A chunk whose triangles do not all fit their footprints is drawn with every triangle cut
+into s^2 congruent sub-triangles on a barycentric lattice, each carrying E / s^2 (the same
+image: the map is affine on a triangle), s = ceil(size / (K - 1)) <= `max_subdivision`,
+chosen per chunk with `lax.switch`: chunks of small triangles pay nothing for it.
+Sub-triangles still too large deposit their energy as 1-px boxes at their centroids
+(energy kept, image approximate).
+
+Degenerate triangles: below a signed area tau = sqrt(eps) px^2 (3.5e-4 px^2 in float32,
+1.5e-8 in float64) the exact coverage is rounding noise over a vanishing area (a point in
+focus), so the fraction 1 - |S| / tau of the energy goes, continuously in S, to a box over
+the triangle's bounding box widened to at least 1 px (the bilinear splat of its centre).
+Each triangle's energy is thus kept exactly: the image sums to the energy of the valid
+triangles to rounding, and a triangle partly off the sensor loses only its off-sensor part.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jaxtyping import Array, ArrayLike, Bool, Float
+
+__all__ = ["Sensor", "rasterize"]
+
+_BOX = 1.0  # px: smallest box splat (a 1-px box is the bilinear splat of its centre)
+
+
+class Sensor(eqx.Module):
+    """A flat sensor of `shape = (height, width)` square pixels of side `pitch` (mm),
+    centred at `centre = (x0, y0)` (mm) in the image-plane frame.
+
+    Pixel (i, j) (row i, column j) covers
+
+        x in [x0 - W p / 2 + j p, x0 - W p / 2 + (j + 1) p],
+        y in [y0 + H p / 2 - (i + 1) p, y0 + H p / 2 - i p]:
+
+    columns run towards +x and row 0 is the top edge (largest y), so `imshow(image)` shows
+    +x to the right and +y up (the sensor seen from behind, looking back at the lens).
+    """
+
+    shape: tuple[int, int] = eqx.field(static=True)
+    pitch: Float[ArrayLike, ""]
+    centre: Float[ArrayLike, " 2"]
+
+    def __init__(self, shape, pitch, centre=(0.0, 0.0)):
+        h, w = (int(n) for n in shape)
+        if h < 1 or w < 1:
+            raise ValueError(f"sensor shape must be positive, got {shape}")
+        self.shape = (h, w)
+        self.pitch = pitch
+        self.centre = centre
+
+    def corner(self, dtype) -> Float[Array, " 2"]:
+        """(x, y) in mm of the top-left corner of pixel (0, 0)."""
+        p = jnp.asarray(self.pitch, dtype)
+        x0, y0 = (jnp.asarray(c, dtype) for c in self.centre)
+        h, w = self.shape
+        return jnp.stack([x0 - w * p / 2, y0 + h * p / 2])
+
+    def to_pixels(self, xy: Float[Array, "... 2"]) -> Float[Array, "... 2"]:
+        """Continuous pixel coordinates (column, row) of points (x, y) in mm: pixel (i, j)
+        is the unit square [j, j + 1] x [i, i + 1]."""
+        corner = self.corner(xy.dtype)
+        p = jnp.asarray(self.pitch, xy.dtype)
+        return jnp.stack([(xy[..., 0] - corner[0]) / p, (corner[1] - xy[..., 1]) / p], -1)
+
+    def pixel_centres(self, dtype=float) -> Float[Array, "height width 2"]:
+        """(x, y) in mm of every pixel's centre."""
+        corner, p = self.corner(dtype), jnp.asarray(self.pitch, dtype)
+        h, w = self.shape
+        x = corner[0] + (jnp.arange(w, dtype=dtype) + 0.5) * p
+        y = corner[1] - (jnp.arange(h, dtype=dtype) + 0.5) * p
+        return jnp.stack(jnp.broadcast_arrays(x[None, :], y[:, None]), -1)
+
+    def extent(self) -> tuple[float, float, float, float]:
+        """(left, right, bottom, top) in mm, for matplotlib's `imshow(extent=...)`."""
+        h, w = self.shape
+        x0, y0 = (float(c) for c in self.centre)
+        p = float(self.pitch)
+        return (x0 - w * p / 2, x0 + w * p / 2, y0 - h * p / 2, y0 + h * p / 2)
+
+
+def _safe_inv(x, ok):
+    return jnp.where(ok, 1 / jnp.where(ok, x, 1), 0)
+
+
+@functools.partial(jax.custom_jvp, nondiff_argnums=(2, 3))
+def _coverage(u, v, k, delta):
+    """Signed exact coverage of triangles (T, 3 vertices) in local pixel coordinates
+    (u = column, v = row, all in [0, k]) on the k x k footprint: (T, rows, columns)."""
+    dtype = u.dtype
+    ua, va, ub, vb = u, v, jnp.roll(u, -1, axis=1), jnp.roll(v, -1, axis=1)
+    du, dv = ub - ua, vb - va
+    slope = dv * _safe_inv(du, du != 0)
+    sgn = jnp.where(du > 0, 1, -1).astype(dtype)
+    cols = jnp.arange(k, dtype=dtype)
+    xl = jnp.clip(jnp.minimum(ua, ub)[..., None], cols, cols + 1)  # (T, 3, k)
+    xr = jnp.clip(jnp.maximum(ua, ub)[..., None], cols, cols + 1)
+    yl = va[..., None] + (xl - ua[..., None]) * slope[..., None]
+    yr = va[..., None] + (xr - ua[..., None]) * slope[..., None]
+    ylo, yhi = jnp.minimum(yl, yr)[..., None, :], jnp.maximum(yl, yr)[..., None, :]
+    rows = jnp.arange(k, dtype=dtype)[:, None]
+    lo, hi = ylo - rows, yhi - rows  # (T, 3, k rows, k cols)
+    span = yhi - ylo
+    # mean of clamp(t, 0, 1) for t uniform on [lo, hi]; well conditioned (lo, hi and their
+    # clamps differ from span by exact subtractions), except for 0 / 0 when span -> 0:
+    # below delta the midpoint (error <= span / 8, exact column sums)
+    flat = span <= delta
+    a, b = jnp.clip(lo, 0, 1), jnp.clip(hi, 0, 1)
+    above = jnp.maximum(hi, 1) - jnp.maximum(lo, 1)
+    mean = ((b - a) * (a + b) / 2 + above) * _safe_inv(span, ~flat)
+    mean = jnp.where(flat, jnp.clip((lo + hi) / 2, 0, 1), mean)
+    width = (sgn[..., None] * (xr - xl))[..., None, :]
+    return -jnp.sum(width * mean, axis=1)
+
+
+def _slab(a, e, k):
+    """Parameter interval [t0, t1] of a + t e inside each unit slab [j, j + 1], j < k."""
+    cells = jnp.arange(k, dtype=a.dtype)
+    ok = jnp.abs(e) > jnp.sqrt(jnp.finfo(a.dtype).tiny)
+    inv = _safe_inv(e, ok)[..., None]
+    ta, tb = (cells - a[..., None]) * inv, (cells + 1 - a[..., None]) * inv
+    inside = (a[..., None] >= cells) & (a[..., None] <= cells + 1)
+    t0 = jnp.where(ok[..., None], jnp.minimum(ta, tb), jnp.where(inside, 0, 1))
+    t1 = jnp.where(ok[..., None], jnp.maximum(ta, tb), jnp.where(inside, 1, 0))
+    return t0, t1
+
+
+@_coverage.defjvp
+def _coverage_jvp(k, delta, primals, tangents):
+    """Reynolds transport: moving the boundary changes the area inside a pixel by the
+    normal velocity integrated over the part of the boundary inside it. On edge a -> b
+    (a + t e) the velocity is (1 - t) da + t db and n = (e_v, -e_u), so
+
+        d cov = sum_e (da . n) int (1 - t) dt + (db . n) int t dt,  t in the pixel."""
+    u, v = primals
+    du, dv = tangents
+    cov = _coverage(u, v, k, delta)
+    eu, ev = jnp.roll(u, -1, axis=1) - u, jnp.roll(v, -1, axis=1) - v
+    tx0, tx1 = _slab(u, eu, k)  # columns: (T, 3, k)
+    ty0, ty1 = _slab(v, ev, k)  # rows
+    t0 = jnp.maximum(jnp.maximum(tx0[..., None, :], ty0[..., :, None]), 0)
+    t1 = jnp.maximum(jnp.minimum(jnp.minimum(tx1[..., None, :], ty1[..., :, None]), 1), t0)
+    first = (t1 - t0) * (t0 + t1) / 2  # int t dt; int (1 - t) dt = (t1 - t0) - first
+    rest = (t1 - t0) - first
+    va = du * ev - dv * eu
+    vb = jnp.roll(du, -1, axis=1) * ev - jnp.roll(dv, -1, axis=1) * eu
+    dcov = jnp.sum(va[..., None, None] * rest + vb[..., None, None] * first, axis=1)
+    return cov, dcov
+
+
+def _interval_fraction(lo, hi, k):
+    """Fraction of [lo, hi] (hi - lo > 0) in each unit cell [j, j + 1], j < k: (T, k)."""
+    cells = jnp.arange(k, dtype=lo.dtype)
+    inside = jnp.clip(hi[:, None], cells, cells + 1) - jnp.clip(lo[:, None], cells, cells + 1)
+    return inside / (hi - lo)[:, None]
+
+
+def _box(tri):
+    """The triangle's bounding box widened to at least _BOX px: (lo, hi), each (T, 2)."""
+    lo, hi = jnp.min(tri, axis=1), jnp.max(tri, axis=1)
+    centre, half = (lo + hi) / 2, jnp.maximum(hi - lo, _BOX) / 2
+    return centre - half, centre + half
+
+
+def _fits(tri, k):
+    """Whether each triangle and its box lie inside the k x k footprint at floor(box lo)."""
+    lo, hi = _box(tri)
+    return jnp.all(hi - jnp.floor(lo) <= k, axis=-1)
+
+
+def _footprint(tri, energy, k, limits):
+    """Pixel values of triangles (T, 3, 2) (pixel coordinates) with energies (T,) on their
+    k x k footprints: (origin (T, 2) as (row, column), values (T, k, k))."""
+    dtype = tri.dtype
+    eps = jnp.finfo(dtype).eps
+    lo, hi = _box(tri)
+    fits = jnp.all(hi - jnp.floor(lo) <= k, axis=-1)
+    centroid = jnp.mean(tri, axis=1)  # fallback: a 1-px box at the centroid
+    lo = jnp.where(fits[:, None], lo, centroid - _BOX / 2)
+    hi = jnp.where(fits[:, None], hi, centroid + _BOX / 2)
+    origin = jax.lax.stop_gradient(jnp.clip(jnp.floor(lo), -k, limits))
+    local = tri - origin[:, None, :]
+    cov = _coverage(local[..., 0], local[..., 1], k, float(np.sqrt(np.finfo(dtype).eps)))
+    # one copy of cov for its sum and the pixels: recomputed in two fusions it can differ
+    # by rounding, which 1 / tau would amplify into a flux error for degenerate triangles
+    cov = jax.lax.optimization_barrier(cov)
+    area = jnp.sum(cov, axis=(1, 2))  # signed, = the triangle's area when it fits
+    tau = jnp.sqrt(eps)
+    denom = jnp.where(area >= 0, 1, -1).astype(dtype) * jnp.maximum(jnp.abs(area), tau)
+    exact = jnp.where(fits, energy / denom, 0)
+    share = jnp.where(fits, jnp.abs(area) / jnp.maximum(jnp.abs(area), tau), 0)
+    fx = _interval_fraction(lo[:, 0] - origin[:, 0], hi[:, 0] - origin[:, 0], k)
+    fy = _interval_fraction(lo[:, 1] - origin[:, 1], hi[:, 1] - origin[:, 1], k)
+    box = (energy * (1 - share))[:, None, None] * fy[:, :, None] * fx[:, None, :]
+    values = exact[:, None, None] * cov + box
+    return origin[:, ::-1].astype(jnp.int32), values
+
+
+def _scatter(image, origin, values, k):
+    dims = jax.lax.ScatterDimensionNumbers(
+        update_window_dims=(1, 2), inserted_window_dims=(), scatter_dims_to_operand_dims=(0, 1)
+    )
+    return jax.lax.scatter_add(
+        image, origin + k, values, dims, mode=jax.lax.GatherScatterMode.PROMISE_IN_BOUNDS
+    )
+
+
+def _sub_triangle(tri, index, s):
+    """Sub-triangle `index` (< s^2) of the s x s barycentric lattice: strip t = floor(sqrt
+    index) holds t + 1 upright and t inverted triangles, lattice row j = s - 1 - t."""
+    dtype = tri.dtype
+    t = jnp.floor(jnp.sqrt(index.astype(dtype) + 0.5)).astype(index.dtype)
+    m = index - t * t
+    i, j, up = m // 2, s - 1 - t, m % 2 == 0
+    lattice = lambda *a: jnp.asarray(a, index.dtype)  # noqa: E731
+    di = jnp.where(up, lattice(0, 1, 0), lattice(1, 1, 0))
+    dj = jnp.where(up, lattice(0, 0, 1), lattice(0, 1, 1))
+    a = ((i + di).astype(dtype) / s.astype(dtype))[:, None]  # (3, 1)
+    b = ((j + dj).astype(dtype) / s.astype(dtype))[:, None]
+    v0, e1, e2 = tri[:, :1], tri[:, 1:2] - tri[:, :1], tri[:, 2:] - tri[:, :1]
+    return v0 + a * e1 + b * e2  # (T, 3, 2); shared lattice points are bitwise equal
+
+
+def _direct(k, shape, tri, energy):
+    """Image (padded by k on each side) of triangles that fit their footprints."""
+    h, w = shape
+    image = jnp.zeros((h + 2 * k, w + 2 * k), tri.dtype)
+    return _scatter(image, *_footprint(tri, energy, k, jnp.asarray([w, h], tri.dtype)), k)
+
+
+def _subdivided(k, shape, s_max, tri, energy, s):
+    """Image of triangles cut into s^2 sub-triangles (2 <= s <= s_max, traced), one
+    sub-triangle of every triangle per step of a fixed-length scan."""
+    h, w = shape
+    limits = jnp.asarray([w, h], tri.dtype)
+
+    @jax.checkpoint
+    def values(index):
+        sub = _sub_triangle(tri, index, s)
+        return _footprint(sub, energy / (s * s).astype(tri.dtype), k, limits)
+
+    def step(image, index):
+        add = lambda im: _scatter(im, *values(index), k)  # noqa: E731
+        return jax.lax.cond(index < s * s, add, lambda im: im, image), None
+
+    image = jnp.zeros((h + 2 * k, w + 2 * k), tri.dtype)
+    return jax.lax.scan(step, image, jnp.arange(s_max * s_max, dtype=jnp.int32))[0]
+
+
+def _subdivision(tri, active, k, s_max):
+    """Sub-triangles per edge for a chunk: 0 if it has no active triangle, 1 if all fit
+    their footprints, else the s <= s_max that brings them to k - 1 px."""
+    size = jnp.max(jnp.max(tri, axis=1) - jnp.min(tri, axis=1), axis=-1)
+    s = jnp.clip(jnp.ceil(size / (k - 1)), 2, s_max).astype(jnp.int32)
+    s = jnp.where(_fits(tri, k) | ~active, 1, s)
+    return jnp.where(jnp.any(active), jnp.max(s), 0)
+
+
+def _triangles(pix, weights, valid, area, shape):
+    """The chunk's triangles (T, 3, 2), energies (T,) and active flags (T,) from rays
+    (R + 1, M, ...) and cell areas (R, M - 1); cells split along the (0,0)-(1,1) diagonal."""
+    h, w = shape
+    corners = [(slice(None, -1), slice(None, -1)), (slice(None, -1), slice(1, None))]
+    corners += [(slice(1, None), slice(1, None)), (slice(1, None), slice(None, -1))]
+    p, wt, ok = ([a[c] for c in corners] for a in (pix, weights, valid))
+    tris = [(0, 1, 2), (0, 2, 3)]
+    tri = jnp.stack([jnp.stack([p[i] for i in t], -2) for t in tris])  # (2, R, M-1, 3, 2)
+    energy = jnp.stack([area / 2 * (wt[a] + wt[b] + wt[c]) / 3 for a, b, c in tris])
+    good = jnp.stack([ok[a] & ok[b] & ok[c] for a, b, c in tris])
+    lo, hi = jnp.min(tri, axis=-2), jnp.max(tri, axis=-2)
+    on_sensor = jnp.all((hi >= 0) & (lo <= jnp.asarray([w, h], pix.dtype)), axis=-1)
+    active = good & on_sensor
+    tri = jnp.where(active[..., None, None], tri, 0)  # nothing of a dead ray is used
+    energy = jnp.where(active, energy, 0)
+    return tri.reshape(-1, 3, 2), energy.reshape(-1), active.reshape(-1)
+
+
+def rasterize(
+    positions: Float[Array, "n m 2"],
+    weights: Float[Array, "n m"],
+    valid: Bool[Array, "n m"],
+    sensor: Sensor,
+    *,
+    cell_area: Float[ArrayLike, ""] | Float[ArrayLike, "n-1 m-1"] = 1.0,
+    footprint: int = 3,
+    max_subdivision: int = 16,
+    chunk: int = 16384,
+) -> Float[Array, "height width"]:
+    """Energy per pixel of the triangles of a traced ray grid, exactly box-filtered.
+
+    Args:
+        positions: sensor-plane (x, y) in mm of the rays of an N x M entrance grid (a
+            trailing z, as in `TraceResult.positions`, is ignored). Sets the dtype.
+        weights: energy per unit entrance area at each ray (radiance x transmission).
+        valid: rays that reached the sensor; a triangle counts only if its three rays do.
+            Non-finite positions or weights count as invalid.
+        sensor: the `Sensor` (pixel grid, pitch, centre; row 0 is +y).
+        cell_area: entrance-grid cell area (scalar, or one per cell, (N - 1, M - 1)), in the
+            units the result should carry (e.g. mm^2 on the entrance pupil).
+        footprint: K, the side in pixels of each triangle's exact footprint; triangles
+            with a bounding box up to K - 1 px are drawn directly.
+        max_subdivision: most sub-triangles per edge for larger triangles: exact up to
+            `(K - 1) * max_subdivision` px (32 by default); larger ones are approximated.
+        chunk: grid cells per block of rows: the unit of memory and of subdivision.
+
+    Returns:
+        (height, width) energy per pixel (a flux, not a density: divide by pitch^2 for
+        irradiance), summing to the energy of the valid triangles inside the sensor,
+        sum_T a_T (w0 + w1 + w2) / 3, to rounding.
+    """
+    # as an array, not a static Python float: no recompilation for every new grid
+    cell_area = jnp.asarray(cell_area)
+    return _rasterize(
+        positions, weights, valid, sensor, cell_area, footprint, max_subdivision, chunk
+    )
+
+
+def _pad_rows(pix, weights, valid, area, rows):
+    """Pad the grid to a whole number of chunks of `rows` cell rows (invalid rays)."""
+    pad = -(-area.shape[0] // rows) * rows - area.shape[0]
+    rows_of = lambda a, mode="constant": jnp.pad(  # noqa: E731
+        a, [(0, pad)] + [(0, 0)] * (a.ndim - 1), mode=mode
+    )
+    return rows_of(pix, "edge"), rows_of(weights), rows_of(valid), rows_of(area)
+
+
+def _chunk_image(grid, i, rows, shape, k, s_max):
+    """Padded image of cell rows [i rows, (i + 1) rows) of the grid."""
+    pix, weights, valid, area = grid
+    cut = lambda a, size: jax.lax.dynamic_slice_in_dim(a, i * rows, size)  # noqa: E731
+    rays = (cut(pix, rows + 1), cut(weights, rows + 1), cut(valid, rows + 1))
+    tri, energy, active = _triangles(*rays, cut(area, rows), shape)
+    s = _subdivision(tri, active, k, s_max)
+    # each branch keeps only its inputs for the backward pass (recomputed there)
+    branches = [
+        lambda t, e, s: jnp.zeros((shape[0] + 2 * k, shape[1] + 2 * k), t.dtype),
+        jax.checkpoint(lambda t, e, s: _direct(k, shape, t, e)),
+        jax.checkpoint(lambda t, e, s: _subdivided(k, shape, s_max, t, e, s)),
+    ]
+    return jax.lax.switch(jnp.minimum(s, 2), branches, tri, energy, s)
+
+
+@eqx.filter_jit
+def _rasterize(positions, weights, valid, sensor, cell_area, footprint, max_subdivision, chunk):
+    xy = positions[..., :2]
+    dtype = xy.dtype
+    n, m = xy.shape[:2]
+    if n < 2 or m < 2 or weights.shape != (n, m) or valid.shape != (n, m):
+        raise ValueError(f"need an N x M grid (N, M >= 2) of rays, got {positions.shape}")
+    if footprint < 2 or max_subdivision < 1:
+        raise ValueError(f"need footprint >= 2, max_subdivision >= 1: {footprint, max_subdivision}")
+    weights = weights.astype(dtype)
+    valid = valid & jnp.all(jnp.isfinite(xy), axis=-1) & jnp.isfinite(weights)
+    pix = sensor.to_pixels(jnp.where(valid[..., None], xy, 0))
+    weights = jnp.where(valid, weights, 0)
+    area = jnp.broadcast_to(cell_area.astype(dtype), (n - 1, m - 1))
+    rows = max(1, min(chunk // (m - 1), n - 1))
+    grid = _pad_rows(pix, weights, valid, area, rows)
+    k, (h, w) = footprint, sensor.shape
+
+    def body(image, i):
+        return image + _chunk_image(grid, i, rows, (h, w), k, max_subdivision), None
+
+    image = jnp.zeros((h + 2 * k, w + 2 * k), dtype)
+    steps = jnp.arange(grid[3].shape[0] // rows, dtype=jnp.int32)
+    image = jax.lax.scan(body, image, steps)[0]
+    return image[k : k + h, k : k + w]
