@@ -5,6 +5,7 @@ the image; radii signed as in patents (+: centre of curvature on the image side)
 """
 
 from jaxbokeh._parallel import use_cpu_cores
+from jaxbokeh.fourier import frft, frft2
 from jaxbokeh.io import (
     Prescription,
     PrescriptionError,
@@ -22,6 +23,15 @@ from jaxbokeh.lens import (
     lens_from_prescription,
     paraxial,
     rebuild_proxies,
+)
+from jaxbokeh.render import (
+    CircularAperture,
+    PointLight,
+    PolygonAperture,
+    Sensor,
+    TextureAperture,
+    rasterize,
+    render_bokeh,
 )
 from jaxbokeh.solvers import (
     AndersonBjorck,
@@ -47,6 +57,15 @@ from jaxbokeh.trace import (
 __version__ = "0.1.0"
 
 __all__ = [
+    "CircularAperture",
+    "PointLight",
+    "PolygonAperture",
+    "Sensor",
+    "TextureAperture",
+    "frft",
+    "frft2",
+    "rasterize",
+    "render_bokeh",
     "BestFocus",
     "AndersonBjorck",
     "Bisection",

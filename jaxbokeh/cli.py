@@ -5,6 +5,7 @@ jaxbokeh glass NAME [--wavelength-nm W ...] [--json]
 jaxbokeh trace LENS (--rays RAYS | --grid N [--field-deg F]) --out OUT.npz [--x64]
                [--wavelength-nm 587.56] [--focus] [--solver NAME] [--iterations K]
 jaxbokeh draw LENS -o FILE.png [--fields 0,10,20] [--rays N] [--x64] [--focus paraxial]
+jaxbokeh render [CONFIG.yaml] [--out DIR] [--rays N] [--x64]
 """
 
 from __future__ import annotations
@@ -465,6 +466,9 @@ def _parser() -> argparse.ArgumentParser:
     from jaxbokeh._cli_glass import add_glass_parser
 
     add_glass_parser(sub)
+    from jaxbokeh._cli_render import add_render_parser
+
+    add_render_parser(sub)
     return p
 
 

@@ -8,9 +8,19 @@ from jaxbokeh.render._aperture import (
     TextureAperture,
     edge_ramp,
 )
+from jaxbokeh.render._bokeh import BokehProbe, aim_window, auto_sensor, render_bokeh
+from jaxbokeh.render._lights import EntranceGrid, PointLight, entrance_grid, entrance_plane_z
 from jaxbokeh.render._raster import Sensor, rasterize
 
 __all__ = [
+    "BokehProbe",
+    "EntranceGrid",
+    "PointLight",
+    "aim_window",
+    "auto_sensor",
+    "entrance_grid",
+    "entrance_plane_z",
+    "render_bokeh",
     "AbstractAperture",
     "AbstractShapeAperture",
     "CircularAperture",

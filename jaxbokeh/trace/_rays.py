@@ -59,6 +59,8 @@ class TraceResult(eqx.Module):
     A ray that failed keeps the position and direction it had when it failed, `surface`
     holds the index of the surface where it failed (-1 for rays that arrived), and `path`
     (when requested) holds the hit points on every surface, shape (surfaces, rays, 3).
+    `transmission` is the stop aperture's transmission of each arrived ray (0 for failed
+    rays; 1 without an aperture).
     """
 
     positions: Float[Array, "rays 3"]
@@ -67,6 +69,7 @@ class TraceResult(eqx.Module):
     surface: Int[Array, " rays"]
     optical_path: Float[Array, " rays"]
     path: Float[Array, "surfaces rays 3"] | None = None
+    transmission: Float[Array, " rays"] | None = None
 
     @property
     def valid(self):

@@ -78,9 +78,10 @@ def _hit(o, d, surf, solvers, tol, hit_options):
     return jax.lax.cond(asph, iterative, closed_form, None)
 
 
-def _step(solver, tol, record, hit_options, basis, carry, surf):
+def _step(solver, tol, record, hit_options, basis, stop, carry, surf):
     # fail = status + 8 (surface + 1) of the first failure, 0 while the ray is alive
-    x, y, z, dx, dy, dz, opl, fail, index, n1 = carry
+    x, y, z, dx, dy, dz, opl, fail, index, n1, trans = carry
+    stop_index, aperture = stop
     c, k, even, odd, pc, plo, phi, pb, asph, iters, tol_s, sd, t_prev, medium, vertex = surf
     if basis is None:  # monochromatic: the index after the surface, evaluated once
         n2 = medium
@@ -96,6 +97,10 @@ def _step(solver, tol, record, hit_options, basis, carry, surf):
     hx, hy, hz = x + t * dx, y + t * dy, z + t * dz
     r2 = hx * hx + hy * hy
     outside = r2 > sd * sd  # outside the clear aperture wins over a hit behind the ray
+    if aperture is not None:  # the aperture replaces the stop's own circle
+        at_stop = index == stop_index
+        passed = jnp.where(at_stop, aperture.transmission(hx, hy), 1).astype(trans.dtype)
+        outside = jnp.where(at_stop, passed <= 0, outside)
     code = jnp.where(((code == st.OK) | (code == st.NOT_BRACKETED)) & outside, st.VIGNETTED, code)
     code = jnp.where((code == st.OK) & (t < -1e-6), st.MISSED, code)
     inv = jax.lax.rsqrt(1 + g * g * r2)
@@ -115,6 +120,7 @@ def _step(solver, tol, record, hit_options, basis, carry, surf):
         jnp.where((fail == 0) & (code != st.OK), code + 8 * (index + 1), fail),
         index + 1,
         jnp.where(alive, n2, n1),
+        trans if aperture is None else jnp.where(alive, trans * passed, trans),
     )
     rec = jnp.stack([out[0], out[1], out[2] + vertex], -1) if record else None
     return out, rec
@@ -132,7 +138,7 @@ def _normalized(v):
     return v * jax.lax.rsqrt(jnp.where(ok, n2, 1))[:, None], ok
 
 
-def _trace_chunk(lens, origins, d, lam, status, solver, tolerance, record_path, options):
+def _trace_chunk(lens, origins, d, lam, status, solver, tolerance, record_path, options, aperture):
     """One chunk of rays; `lam` is a scalar (monochromatic) or one wavelength per ray."""
     dtype = origins.dtype
     # rays without a direction (user zeros, chunk padding) are MISSED from the start; give
@@ -157,6 +163,7 @@ def _trace_chunk(lens, origins, d, lam, status, solver, tolerance, record_path, 
         status,
         jnp.int32(0),
         jnp.broadcast_to(lens.object_index, (nrays,)),
+        jnp.ones((nrays,), dtype),
     )
     zero = jnp.zeros((1,), dtype)
     t_prev = jnp.concatenate([zero, lens.thickness[:-1]])
@@ -168,12 +175,12 @@ def _trace_chunk(lens, origins, d, lam, status, solver, tolerance, record_path, 
     )  # fmt: skip
     implicit, remat, unroll, certify = options
     step = lambda cr, s: _step(  # noqa: E731
-        solver, tolerance, record_path, (implicit, certify), basis, cr, s
+        solver, tolerance, record_path, (implicit, certify), basis, (lens.stop, aperture), cr, s
     )
     if remat:  # recompute the step in the backward pass instead of storing its residuals
         step = jax.checkpoint(step)
     carry, path = jax.lax.scan(step, carry, xs, unroll=unroll)
-    x, y, z, dx, dy, dz, opl, fail, _, n_last = carry
+    x, y, z, dx, dy, dz, opl, fail, _, n_last, trans = carry
     # to the image plane (flat, unvignetted)
     z = z - lens.thickness[-1]
     ok = dz > 0
@@ -187,7 +194,8 @@ def _trace_chunk(lens, origins, d, lam, status, solver, tolerance, record_path, 
     opl = jnp.where(alive, opl + n_last * t, opl)
     positions = jnp.stack([x, y, z + lens.image_z], -1)
     directions = jnp.stack([dx, dy, dz], -1)
-    return positions, directions, status, where_failed, opl, path
+    trans = jnp.where(status == st.OK, trans, 0)
+    return positions, directions, status, where_failed, opl, trans, path
 
 
 @eqx.filter_jit
@@ -203,6 +211,7 @@ def trace(
     checkpoint: bool = True,
     unroll: int | bool = 1,
     certify: bool = True,
+    aperture=None,
 ) -> TraceResult:
     """Trace rays from object space through every surface to the image plane.
 
@@ -228,6 +237,10 @@ def trace(
             hit that the curvature bound cannot prove to be the ray's first crossing as
             `AMBIGUOUS` (`asphere_hit`); False skips both (faster; a grazing ray may then
             come back OK on a later crossing).
+        aperture: a stop aperture (`jaxbokeh.render.CircularAperture`, `PolygonAperture`,
+            `TextureAperture`) evaluated at the hit on the stop surface in its local frame,
+            in place of the stop's circle: rays with transmission 0 are VIGNETTED and
+            `TraceResult.transmission` carries the rest (1 without an aperture).
 
     Returns:
         `TraceResult` at the image plane, global frame, with a per-ray status.
@@ -254,16 +267,18 @@ def trace(
         _to_chunks(a, nchunks, chunk, "edge" if i == 3 else "constant")
         for i, a in enumerate(per_ray)
     )
-    shared = (lens, rays.wavelength if rays.monochromatic else None)
+    shared = (lens, rays.wavelength if rays.monochromatic else None, aperture)
 
     def run(shared, args):
-        lens, lam = shared
+        lens, lam, aperture = shared
         options = (implicit_gradient, checkpoint, unroll, certify)
 
         def fn(a):
             o, dd, s0 = a[:3]
             w = lam if lam is not None else a[3]
-            return _trace_chunk(lens, o, dd, w, s0, solvers, tolerance, record_path, options)
+            return _trace_chunk(
+                lens, o, dd, w, s0, solvers, tolerance, record_path, options, aperture
+            )
 
         return jax.lax.map(fn, args)
 
@@ -273,11 +288,11 @@ def trace(
             run, mesh=mesh, in_specs=(P(), P("rays")), out_specs=P("rays"), check_vma=False
         )
     outs = run(shared, args)
-    positions, directions, status, where_failed, opl = (
-        a.reshape((nchunks * chunk,) + a.shape[2:])[:nrays] for a in outs[:5]
+    positions, directions, status, where_failed, opl, trans = (
+        a.reshape((nchunks * chunk,) + a.shape[2:])[:nrays] for a in outs[:6]
     )
     path = None
     if record_path:
-        p = jnp.moveaxis(outs[5], 0, 1)  # (surfaces, nchunks, chunk, 3)
+        p = jnp.moveaxis(outs[6], 0, 1)  # (surfaces, nchunks, chunk, 3)
         path = p.reshape((p.shape[0], nchunks * chunk, 3))[:, :nrays]
-    return TraceResult(positions, directions, status, where_failed, opl, path)
+    return TraceResult(positions, directions, status, where_failed, opl, path, trans)

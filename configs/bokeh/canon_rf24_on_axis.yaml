@@ -1,0 +1,10 @@
+# Canon RF 24 mm F1.8 (US 2022/0019061 ex. 3): a point light at infinity, on axis;
+# the lens focused at 0.5 m, so the light is out of focus (the paper's Figures 8-11 layout).
+name: canon_rf24_on_axis
+lens: ../lenses/canon_rf24_f1.8_US20220019061_ex3.yaml
+wavelength_nm: 587.5618
+focus: {object_distance_mm: 500.0, defocus_mm: 0.0, method: paraxial}
+light: {field_deg: 0.0, distance_mm: .inf, azimuth_deg: 90.0}
+aperture: {shape: circle}  # the patent's stop at full aperture
+sensor: {pixels: 512}            # square, sized around the probed spot
+rays: 512                        # 512^2 rays on the entrance plane

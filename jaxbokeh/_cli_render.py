@@ -1,0 +1,52 @@
+"""`jaxbokeh render CONFIG.yaml [--out DIR] [--rays N] [--x64]`: a bokeh texture (EXR + PNG)."""
+
+from __future__ import annotations
+
+import pathlib
+import sys
+
+DEFAULT_RENDER = (
+    pathlib.Path(__file__).resolve().parent.parent / "configs" / "bokeh" / "sony_fe55_on_axis.yaml"
+)
+
+
+def add_render_parser(sub) -> None:
+    r = sub.add_parser("render", help="render a bokeh texture from a YAML config (EXR + PNG)")
+    r.add_argument(
+        "config", nargs="?", default=str(DEFAULT_RENDER),
+        help="render config (default: configs/bokeh/sony_fe55_on_axis.yaml)",
+    )  # fmt: skip
+    r.add_argument("--out", default="renders", help="output directory (default ./renders)")
+    r.add_argument("--rays", type=int, default=None, help="entrance grid side N (N^2 rays)")
+    r.add_argument("--x64", action="store_true", help="render in float64 (default float32)")
+    r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    r.set_defaults(func=_cmd_render)
+
+
+def _cmd_render(args) -> int:
+    import jax
+
+    if args.x64:
+        jax.config.update("jax_enable_x64", True)
+    import jax.numpy as jnp
+
+    from jaxbokeh.io._image import ImageError
+    from jaxbokeh.io._render_config import RenderConfigError, load_render_config
+    from jaxbokeh.io._render_run import render_config, setup_render, write_render
+
+    try:
+        cfg = load_render_config(args.config, rays=args.rays)
+        setup = setup_render(cfg, jnp.float64 if args.x64 else jnp.float32)
+        image, seconds = render_config(setup, progress=False if args.no_progress else None)
+        summary = write_render(setup, image, args.out, seconds)
+    except (RenderConfigError, ImageError, ValueError) as e:
+        print(f"jaxbokeh: error: {e}", file=sys.stderr)
+        return 1
+    s = summary
+    print(
+        f"rendered {cfg.name}: {cfg.rays}^2 rays, {s['sensor_pixels'][0]}x{s['sensor_pixels'][1]}"
+        f" px of {1e3 * s['sensor_pitch_mm']:.3g} um, flux {s['flux']:.6g}, "
+        f"{100 * s['nonzero_fraction']:.1f}% of pixels lit, {s['seconds']:.2f} s"
+    )
+    print(f"wrote {s['exr']}, {s['png']}")
+    return 0

@@ -1,0 +1,125 @@
+"""From a render config to a bokeh texture: build the lens, light, aperture and sensor,
+render, and write the EXR and PNG (used by `jaxbokeh render` and the experiments)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import pathlib
+import time
+
+import jax.numpy as jnp
+import numpy as np
+
+from jaxbokeh.io._image import load_aperture_texture, write_exr, write_png
+from jaxbokeh.io._lens_io import load_lens
+from jaxbokeh.io._render_config import RenderConfig
+
+__all__ = ["RenderSetup", "setup_render", "render_config", "write_render"]
+
+
+@dataclasses.dataclass(frozen=True)
+class RenderSetup:
+    """Everything `render_bokeh` needs, built from a `RenderConfig`."""
+
+    config: RenderConfig
+    lens: object
+    light: object
+    aperture: object
+    sensor: object
+    window: tuple
+    solver: object
+    probe: object
+
+
+def _aperture(cfg: RenderConfig, lens):
+    from jaxbokeh.render import CircularAperture, PolygonAperture
+
+    a = cfg.aperture
+    radius = a.get("radius_mm", float(lens.semi_diameter[lens.stop]))
+    if a["shape"] == "circle":
+        return CircularAperture(radius, softness=a["softness_mm"])
+    if a["shape"] == "polygon":
+        return PolygonAperture(
+            radius, blades=a["blades"], rotation_deg=a["rotation_deg"],
+            blade_curvature=a["blade_curvature"], softness=a["softness_mm"],
+        )  # fmt: skip
+    return load_aperture_texture(a["file"], radius)
+
+
+def _light(cfg: RenderConfig):
+    from jaxbokeh.render import PointLight
+
+    li = cfg.light
+    if "position_mm" in li:
+        return PointLight(jnp.asarray(li["position_mm"]), False)
+    return PointLight.at_field(li["field_deg"], li["distance_mm"], li["azimuth_deg"])
+
+
+def setup_render(cfg: RenderConfig, dtype=jnp.float32) -> RenderSetup:
+    """Load and focus the lens, build the light and aperture, probe the lens for the
+    entrance window and size the sensor around the spot."""
+    from jaxbokeh.render import aim_window, auto_sensor
+    from jaxbokeh.solvers import make_solver
+    from jaxbokeh.trace import focus
+
+    lens = load_lens(cfg.lens, dtype)
+    f = cfg.focus
+    lens = focus(lens, f["object_distance_mm"], method=f["method"], defocus=f["defocus_mm"],
+                 wavelength_nm=cfg.wavelength_nm)  # fmt: skip
+    solver = None if cfg.solver is None else make_solver(**cfg.solver)
+    light, aperture = _light(cfg), _aperture(cfg, lens)
+    probe = aim_window(lens, light, aperture=aperture, wavelength_nm=cfg.wavelength_nm,
+                       solver=solver)  # fmt: skip
+    s = cfg.sensor
+    sensor = auto_sensor(probe, s["pixels"], s["size_mm"], s["centre_mm"])
+    return RenderSetup(cfg, lens, light, aperture, sensor, probe.window, solver, probe)
+
+
+def render_config(setup: RenderSetup, rays: int | None = None, progress=None):
+    """The bokeh texture of a set-up render; returns (image as NumPy float32, seconds)."""
+    from jaxbokeh.render import render_bokeh
+
+    n = setup.config.rays if rays is None else rays
+    t0 = time.perf_counter()
+    image = render_bokeh(
+        setup.lens, setup.light, setup.sensor, n, window=setup.window,
+        aperture=setup.aperture, solver=setup.solver,
+        wavelength_nm=setup.config.wavelength_nm, progress=progress,
+    )  # fmt: skip
+    image = np.asarray(image, np.float32)
+    return image, time.perf_counter() - t0
+
+
+def write_render(setup: RenderSetup, image, out_dir, seconds: float | None = None) -> dict:
+    """Write `<name>.exr` (linear), `<name>.png` (tone-mapped) and `<name>.json` (what was
+    rendered) into `out_dir`; returns the summary."""
+    out = pathlib.Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    name = setup.config.name
+    write_exr(out / f"{name}.exr", image)
+    png = setup.config.png
+    write_png(out / f"{name}.png", image, exposure=png["exposure"], percentile=png["percentile"])
+    sensor = setup.sensor
+    summary = dict(
+        config=str(setup.config.path),
+        lens=str(setup.config.lens),
+        rays=setup.config.rays,
+        image_distance_mm=float(setup.lens.thickness[-1]),
+        sensor_pixels=list(sensor.shape),
+        sensor_pitch_mm=float(sensor.pitch),
+        sensor_centre_mm=[float(c) for c in sensor.centre],
+        entrance_window_mm=list(setup.window),
+        probe_rays_passed=f"{setup.probe.passed}/{setup.probe.probed}",
+        flux=float(image.sum()),
+        max=float(image.max()),
+        nonzero_fraction=float(np.mean(image > 0)),
+        seconds=None if seconds is None else round(seconds, 3),
+        exr=str(out / f"{name}.exr"),
+        png=str(out / f"{name}.png"),
+    )
+    summary = {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+               for k, v in summary.items()}  # fmt: skip
+    (out / f"{name}.json").write_text(json.dumps(summary, indent=2) + "\n")
+    return summary
