@@ -62,7 +62,8 @@ def _residual(c, k, coeffs, cp, r):
     return sag_parts_numpy(c, k, coeffs, r) - sag_parts_numpy(cp, 0.0, {}, r)
 
 
-BEND_KNOTS = 32  # radii at which the curvature envelope is tabulated
+BEND_KNOTS = 8  # radii at which the curvature envelope is tabulated (32: same rays kept
+# on the stress lenses, trace 10-20% slower than 8: each knot is a select per ray)
 
 
 def curvature_envelope(c: float, k: float, coeffs: dict[int, float], semi_diameter: float):

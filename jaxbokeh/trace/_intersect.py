@@ -81,15 +81,17 @@ def conic_normal_slope(o, d, t, c, k):
 def _bend_along(bend, ray, length):
     """Bound on |f''| along the ray's segment [0, length] from (px, py): the curvature
     envelope at the segment's largest radius (at an end: r is convex along a line) x
-    (dx^2 + dy^2)."""
+    (dx^2 + dy^2). The envelope is a running maximum, so its value at knot j is the sum of
+    its first value and the steps up to j: a sum of selects instead of a gather (XLA:CPU
+    does not vectorize gathers)."""
     table, r_out = bend
     px, py, dx, dy = ray
     r2 = jnp.maximum(px * px + py * py, (px + length * dx) ** 2 + (py + length * dy) ** 2)
     knots = table.shape[-1]
-    pos = jnp.sqrt(r2) / jnp.where(r_out > 0, r_out, 1) * knots
-    j = jnp.clip(jnp.floor(pos), 0, knots - 1).astype(jnp.int32)
-    m = jnp.where(pos < knots, table[j], jnp.inf)
-    return m * (dx * dx + dy * dy)
+    pos = jnp.sqrt(r2) * (knots / jnp.where(r_out > 0, r_out, 1))
+    steps = jnp.diff(table)  # >= 0
+    m = table[0] + sum(jnp.where(pos >= j + 1, steps[j], 0) for j in range(knots - 1))
+    return jnp.where(pos < knots, m, jnp.inf) * (dx * dx + dy * dy)
 
 
 def _cylinder(px, py, dx, dy, radius):
@@ -168,9 +170,10 @@ def asphere_hit(o, d, surf, solver, tol, implicit=True):
     s = jnp.where(inside, s0 - step, s0 - step + jax.lax.stop_gradient(step))
     converged = jnp.abs(jax.lax.stop_gradient(step)) <= tol
     code = jnp.where(converged, st.OK, st.NOT_CONVERGED)
+    start = (px + lo * dx, py + lo * dy, dx, dy)
     if bend is not None and solver.needs_bracket:
         length = jnp.maximum(s0, jax.lax.stop_gradient(s0 - step)) - lo
-        m = stop(_bend_along(bend, (px + lo * dx, py + lo * dy, dx, dy), length))
+        m = stop(_bend_along(bend, start, length))  # up to the root: a tighter bound
         first = m * length * length <= -2 * fa
         code = jnp.where(converged & ~first, st.AMBIGUOUS, code)
     code = jnp.where(bracketed, code, st.NOT_BRACKETED)
@@ -180,10 +183,9 @@ def asphere_hit(o, d, surf, solver, tol, implicit=True):
         # crosses inside (report the exit; the tracer calls it vignetted) or it crosses
         # twice, which the bound cannot rule out (AMBIGUOUS)
         leaves = ends & cut & (fa <= 0) & (fb < 0)
-        length = hi - lo
-        m = stop(_bend_along(bend, (px + lo * dx, py + lo * dy, dx, dy), length)) * length**2
-        u = jnp.clip(0.5 + _safe_div(fb - fa, m), 0, 1)
-        crossing = fa * (1 - u) + fb * u + 0.5 * m * u * (1 - u) >= 0
+        mw = stop(_bend_along(bend, start, hi - lo)) * (hi - lo) ** 2
+        u = jnp.clip(0.5 + _safe_div(fb - fa, mw), 0, 1)
+        crossing = fa * (1 - u) + fb * u + 0.5 * mw * u * (1 - u) >= 0
         code = jnp.where(leaves & crossing, st.AMBIGUOUS, code)
         t = jnp.where(leaves & ~crossing, ta + hi, t)
     x, y = ox + t * dx, oy + t * dy
