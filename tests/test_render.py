@@ -136,3 +136,20 @@ def test_render_cli(tmp_path):
     assert rc == 0
     assert (tmp_path / "sony_fe55_on_axis.exr").exists()
     assert (tmp_path / "sony_fe55_on_axis.png").exists()
+
+
+def test_finite_light_delivers_its_solid_angle():
+    """A unit-intensity light at 1 m: flux = the solid angle the passing bundle subtends."""
+    lens = jb.focus(jb.load_lens(RF50, jnp.float64), 500.0)
+    light = PointLight.at_field(0.0, 1000.0)
+    probe = aim_window(lens, light)
+    sensor = auto_sensor(probe, 64)
+    n = 96
+    img = np.asarray(render_bokeh(lens, light, sensor, n, window=probe.window))
+    grid = entrance_grid(light, probe.window, n, probe.z_plane, dtype=jnp.float64)
+    ok = np.asarray(jb.trace(lens, grid.rays).valid).reshape(n, n)
+    omega = float(grid.cell_area) * np.asarray(grid.weights)[ok].sum()  # sum of cos / r^2 dA
+    assert abs(img.sum() / omega - 1) < 0.03
+    # on axis: the disc is centred on the axis
+    cy, cx = (np.array(np.nonzero(img > 0.05 * img.max())).mean(1) + 0.5) - 32
+    assert abs(cx) < 1.0 and abs(cy) < 1.0
