@@ -81,7 +81,7 @@ def _hit(o, d, surf, solvers, tol, hit_options):
 def _step(solver, tol, record, hit_options, basis, stop, carry, surf):
     # fail = status + 8 (surface + 1) of the first failure, 0 while the ray is alive
     x, y, z, dx, dy, dz, opl, fail, index, n1, trans = carry
-    stop_index, aperture = stop
+    stop_index, aperture, grinder = stop
     c, k, even, odd, pc, plo, phi, pb, asph, iters, tol_s, sd, t_prev, medium, vertex = surf
     if basis is None:  # monochromatic: the index after the surface, evaluated once
         n2 = medium
@@ -103,8 +103,13 @@ def _step(solver, tol, record, hit_options, basis, stop, carry, surf):
         outside = jnp.where(at_stop, passed <= 0, outside)
     code = jnp.where(((code == st.OK) | (code == st.NOT_BRACKETED)) & outside, st.VIGNETTED, code)
     code = jnp.where((code == st.OK) & (t < -1e-6), st.MISSED, code)
-    inv = jax.lax.rsqrt(1 + g * g * r2)
-    nrm = (-g * hx * inv, -g * hy * inv, inv)
+    sx, sy = g * hx, g * hy  # the surface slope (dz/dx, dz/dy)
+    if grinder is not None:  # fabrication errors: slope perturbation and transmission
+        dsx, dsy, dust = _grind(grinder, index, hx, hy)
+        sx, sy = sx + dsx, sy + dsy
+        passed = (passed if aperture is not None else 1) * dust
+    inv = jax.lax.rsqrt(1 + sx * sx + sy * sy)
+    nrm = (-sx * inv, -sy * inv, inv)
     dnew, tir = _refract(d, nrm, n1 / n2)
     code = jnp.where((code == st.OK) & tir, st.TIR, code)
     alive = (fail == 0) & (code == st.OK)
@@ -120,10 +125,27 @@ def _step(solver, tol, record, hit_options, basis, stop, carry, surf):
         jnp.where((fail == 0) & (code != st.OK), code + 8 * (index + 1), fail),
         index + 1,
         jnp.where(alive, n2, n1),
-        trans if aperture is None else jnp.where(alive, trans * passed, trans),
+        trans
+        if (aperture is None and grinder is None)
+        else jnp.where(alive, trans * passed, trans),
     )
     rec = jnp.stack([out[0], out[1], out[2] + vertex], -1) if record else None
     return out, rec
+
+
+def _grind(grinder, index, x, y):
+    """(dsx, dsy, transmission) of the grinder surface on surface `index` (none: 0, 0, 1)."""
+    surfaces, branch = grinder  # tuple of grinder surfaces; branch per lens surface (0: none)
+    zero = jnp.zeros_like(x)
+
+    def none(x, y):
+        return zero, zero, jnp.ones_like(x)
+
+    def use(g):
+        return lambda x, y: tuple(jnp.broadcast_to(v, x.shape).astype(x.dtype)
+                                  for v in g.perturb(x, y))  # fmt: skip
+
+    return jax.lax.switch(branch[index], [none] + [use(g) for g in surfaces], x, y)
 
 
 def _to_chunks(a, nchunks, chunk, mode="constant"):
@@ -138,7 +160,9 @@ def _normalized(v):
     return v * jax.lax.rsqrt(jnp.where(ok, n2, 1))[:, None], ok
 
 
-def _trace_chunk(lens, origins, d, lam, status, solver, tolerance, record_path, options, aperture):
+def _trace_chunk(
+    lens, origins, d, lam, status, solver, tolerance, record_path, options, aperture, grinder
+):
     """One chunk of rays; `lam` is a scalar (monochromatic) or one wavelength per ray."""
     dtype = origins.dtype
     # rays without a direction (user zeros, chunk padding) are MISSED from the start; give
@@ -175,7 +199,14 @@ def _trace_chunk(lens, origins, d, lam, status, solver, tolerance, record_path, 
     )  # fmt: skip
     implicit, remat, unroll, certify = options
     step = lambda cr, s: _step(  # noqa: E731
-        solver, tolerance, record_path, (implicit, certify), basis, (lens.stop, aperture), cr, s
+        solver,
+        tolerance,
+        record_path,
+        (implicit, certify),
+        basis,
+        (lens.stop, aperture, grinder),
+        cr,
+        s,
     )
     if remat:  # recompute the step in the backward pass instead of storing its residuals
         step = jax.checkpoint(step)
@@ -198,6 +229,21 @@ def _trace_chunk(lens, origins, d, lam, status, solver, tolerance, record_path, 
     return positions, directions, status, where_failed, opl, trans, path
 
 
+def _grinder_table(grinder, num_surfaces):
+    """(surfaces with a grinder, branch index per lens surface) for `_grind`."""
+    grinder = tuple(grinder)
+    if len(grinder) != num_surfaces:
+        raise ValueError(
+            f"grinder needs one entry per surface ({num_surfaces}), got {len(grinder)}"
+        )
+    used = tuple(g for g in grinder if g is not None)
+    branch, j = [], 0
+    for g in grinder:
+        j += g is not None
+        branch.append(j if g is not None else 0)
+    return used, jnp.asarray(branch, jnp.int32)
+
+
 @eqx.filter_jit
 def trace(
     lens: LensSystem,
@@ -212,6 +258,7 @@ def trace(
     unroll: int | bool = 1,
     certify: bool = True,
     aperture=None,
+    grinder=None,
 ) -> TraceResult:
     """Trace rays from object space through every surface to the image plane.
 
@@ -241,6 +288,11 @@ def trace(
             `TextureAperture`) evaluated at the hit on the stop surface in its local frame,
             in place of the stop's circle: rays with transmission 0 are VIGNETTED and
             `TraceResult.transmission` carries the rest (1 without an aperture).
+        grinder: fabrication errors (`jaxbokeh.grinder`): a sequence with one entry per
+            surface, None or an object whose `perturb(x, y)` gives (dsx, dsy, t) at the
+            hit (local frame, mm): (dsx, dsy) is added to the surface slope (dz/dx,
+            dz/dy) before the normal is formed and t multiplies the ray's transmission
+            (dust). Differentiable in the grinder's parameters.
 
     Returns:
         `TraceResult` at the image plane, global frame, with a per-ray status.
@@ -267,17 +319,19 @@ def trace(
         _to_chunks(a, nchunks, chunk, "edge" if i == 3 else "constant")
         for i, a in enumerate(per_ray)
     )
-    shared = (lens, rays.wavelength if rays.monochromatic else None, aperture)
+    if grinder is not None:
+        grinder = _grinder_table(grinder, lens.num_surfaces)
+    shared = (lens, rays.wavelength if rays.monochromatic else None, aperture, grinder)
 
     def run(shared, args):
-        lens, lam, aperture = shared
+        lens, lam, aperture, grinder = shared
         options = (implicit_gradient, checkpoint, unroll, certify)
 
         def fn(a):
             o, dd, s0 = a[:3]
             w = lam if lam is not None else a[3]
             return _trace_chunk(
-                lens, o, dd, w, s0, solvers, tolerance, record_path, options, aperture
+                lens, o, dd, w, s0, solvers, tolerance, record_path, options, aperture, grinder
             )
 
         return jax.lax.map(fn, args)
