@@ -12,9 +12,20 @@ from jaxbokeh.fourier._api import METHODS, frft, frft2
 from jaxbokeh.fourier._candan import candan_basis
 from jaxbokeh.fourier._dense import apply_matrix, direct_matrix, frft_matrix
 from jaxbokeh.fourier._grid import centred_dft, centred_grid, centred_idft, parity
+from jaxbokeh.fourier._physics import (
+    ApertureFillWarning,
+    aperture_fill,
+    fresnel_alpha,
+    fresnel_distance,
+    fresnel_number,
+    regrid_alpha,
+    ringing,
+)
 
 __all__ = [
     "METHODS",
+    "ApertureFillWarning",
+    "aperture_fill",
     "apply_matrix",
     "candan_basis",
     "centred_dft",
@@ -25,5 +36,10 @@ __all__ = [
     "frft",
     "frft2",
     "frft_matrix",
+    "fresnel_alpha",
+    "fresnel_distance",
+    "fresnel_number",
     "parity",
+    "regrid_alpha",
+    "ringing",
 ]
