@@ -1,0 +1,53 @@
+"""The virtual grinder: onion-ring height maps, dust and fungus, normal maps (thesis Sec. 4).
+
+    field = GrinderParams(rings=80, ring_amplitude=20.0, ...)   # heights in nm
+    nmap = normal_map(field, radius=12.0, resolution=2048)       # lengths in mm
+    dsx, dsy, t = perturb(nmap, x, y)                            # the tracer's hook
+
+Units and conventions: `_field` (heights nm along +z, lengths mm, slopes dimensionless);
+the hook's contract: `_hook`; textures and their grid: `_texture`.
+"""
+
+from jaxbokeh.grinder._field import (
+    NM_PER_MM,
+    AbstractHeightField,
+    SinusoidalRing,
+    analytic_slope,
+    height,
+    transmission,
+)
+from jaxbokeh.grinder._hook import AbstractGrinderSurface, AnalyticGrinder, perturb
+from jaxbokeh.grinder._params import GrinderParams
+from jaxbokeh.grinder._texture import (
+    HeightMap,
+    NormalMap,
+    grid,
+    grinder_surface,
+    height_map,
+    lookup,
+    normal_map,
+    normal_rgb,
+    slopes_from_heights,
+)
+
+__all__ = [
+    "NM_PER_MM",
+    "AbstractGrinderSurface",
+    "AbstractHeightField",
+    "AnalyticGrinder",
+    "GrinderParams",
+    "HeightMap",
+    "NormalMap",
+    "SinusoidalRing",
+    "analytic_slope",
+    "grid",
+    "grinder_surface",
+    "height",
+    "height_map",
+    "lookup",
+    "normal_map",
+    "normal_rgb",
+    "perturb",
+    "slopes_from_heights",
+    "transmission",
+]

@@ -1,0 +1,159 @@
+"""`GrinderParams`: the virtual grinder's parameters as a pytree, and its height field.
+
+h(x, y) = h_rings + h_noise + h_dust (nm), t(x, y) = dust transmission, over a surface of
+clear radius R (mm) given at evaluation, so one set of parameters serves every asphere of
+a lens (ring count and pools are per surface; the pattern scales with R). The components
+and their formulas: `_rings` (circles, radial profile, spacing irregularity, angular
+jitter), `_noise` (polishing noise), `_dust` (dust blobs, fungus filaments, images).
+Thesis: Joo 2016, Section 4, Fig. 4.
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax.numpy as jnp
+import jax.random as jr
+from jaxtyping import Array, Float, PRNGKeyArray
+
+from jaxbokeh.grinder._dust import dust
+from jaxbokeh.grinder._field import AbstractHeightField, _cast, _coords, _leaf
+from jaxbokeh.grinder._noise import value_noise
+from jaxbokeh.grinder._rings import ring_height
+
+__all__ = ["GrinderParams"]
+
+
+def _count(name, value, minimum):
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return value
+
+
+class GrinderParams(AbstractHeightField):
+    """Parameters of the virtual grinder (dynamic leaves unless marked static).
+
+    Rings (`_rings`):
+      rings (static int, 80): number of grinding circles (the thesis draws 50 to 120).
+      ring_amplitude (nm, 20): peak height A of a ring.
+      ring_profile ((k,), (0.4, 0.6)): radial amplitude profile P(u) = sum_k p_k u^k,
+        u = r / R (default: rings grow from 0.4 A at the centre to A at the rim).
+      ring_width (0.35): Gaussian sigma of a ring, as a fraction of the mean spacing R / N.
+      spacing_irregularity (0.6): ring radii are displaced by U(-1/2, 1/2) x this x spacing.
+      amplitude_irregularity (0.3): relative RMS ring-to-ring amplitude scatter.
+      jitter_amplitude (mm, 0.04): RMS radial swing of a ring.
+      jitter_harmonics (static tuple of ints, (1, 2, 3, 5)): angular frequencies of the
+        swing, cycles per turn (integers: the field is continuous across theta = +-pi).
+      jitter_spectrum ((M,), (1, 0.5, 0.3, 0.15)): relative weight of each harmonic.
+      jitter_coherence (0.9): ring-to-ring correlation of the swing, in [0, 1].
+    Noise (`_noise`):
+      noise_level (nm, 2): RMS of the polishing noise lattice.
+      noise_cells (static int, 256): lattice cells across the diameter 2R.
+    Dust (`_dust`):
+      dust_density (1/mm^2, 0.03), fungus_density (1/mm^2, 0.004): expected particles and
+        filaments per unit area (capped by the static pools dust_max = 64, filaments = 4).
+      dust_size (mm, 0.1): blob semi-axis (filaments: width 0.2x, segments ~3x this).
+      dust_opacity (0.85): peak opacity of a particle, in [0, 1].
+      dust_height (nm, 30): height bump of fully covered dust.
+      filament_segments (static int, 6).
+      dust_image (None or (rows, cols) array): an extra transmission image over [-R, R]^2.
+    key: the fixed PRNG key of every random draw (from `seed`, default 0): a non-float
+    leaf, untouched by `eqx.filter_grad`.
+
+    `evaluate(x, y, radius) -> (h nm, t)`; zero ring_amplitude, noise_level and
+    dust_density/fungus_density (and no image) give h = 0, t = 1 exactly.
+    """
+
+    ring_amplitude: Float[Array, ""]
+    ring_profile: Float[Array, " k"]
+    ring_width: Float[Array, ""]
+    spacing_irregularity: Float[Array, ""]
+    amplitude_irregularity: Float[Array, ""]
+    jitter_amplitude: Float[Array, ""]
+    jitter_spectrum: Float[Array, " harmonics"]
+    jitter_coherence: Float[Array, ""]
+    noise_level: Float[Array, ""]
+    dust_density: Float[Array, ""]
+    fungus_density: Float[Array, ""]
+    dust_size: Float[Array, ""]
+    dust_opacity: Float[Array, ""]
+    dust_height: Float[Array, ""]
+    key: PRNGKeyArray
+    dust_image: Float[Array, "rows cols"] | None
+    rings: int = eqx.field(static=True)
+    jitter_harmonics: tuple[int, ...] = eqx.field(static=True)
+    noise_cells: int = eqx.field(static=True)
+    dust_max: int = eqx.field(static=True)
+    filaments: int = eqx.field(static=True)
+    filament_segments: int = eqx.field(static=True)
+
+    def __init__(
+        self,
+        *,
+        rings: int = 80,
+        ring_amplitude=20.0,
+        ring_profile=(0.4, 0.6),
+        ring_width=0.35,
+        spacing_irregularity=0.6,
+        amplitude_irregularity=0.3,
+        jitter_amplitude=0.04,
+        jitter_harmonics: tuple[int, ...] = (1, 2, 3, 5),
+        jitter_spectrum=(1.0, 0.5, 0.3, 0.15),
+        jitter_coherence=0.9,
+        noise_level=2.0,
+        noise_cells: int = 256,
+        dust_density=0.03,
+        fungus_density=0.004,
+        dust_size=0.1,
+        dust_opacity=0.85,
+        dust_height=30.0,
+        dust_max: int = 64,
+        filaments: int = 4,
+        filament_segments: int = 6,
+        dust_image=None,
+        seed: int = 0,
+        key=None,
+    ):
+        self.rings = _count("rings", rings, 1)
+        harmonics = tuple(jitter_harmonics)
+        for m in harmonics:
+            _count("jitter_harmonics[...]", m, 1)
+        self.jitter_harmonics = harmonics
+        self.noise_cells = _count("noise_cells", noise_cells, 1)
+        self.dust_max = _count("dust_max", dust_max, 0)
+        self.filaments = _count("filaments", filaments, 0)
+        self.filament_segments = _count("filament_segments", filament_segments, 1)
+        self.ring_amplitude = _leaf(ring_amplitude)
+        self.ring_profile = jnp.atleast_1d(_leaf(ring_profile))
+        if self.ring_profile.ndim != 1:
+            raise ValueError(f"ring_profile must be a vector, got shape {self.ring_profile.shape}")
+        self.ring_width = _leaf(ring_width)
+        self.spacing_irregularity = _leaf(spacing_irregularity)
+        self.amplitude_irregularity = _leaf(amplitude_irregularity)
+        self.jitter_amplitude = _leaf(jitter_amplitude)
+        self.jitter_spectrum = jnp.atleast_1d(_leaf(jitter_spectrum))
+        if self.jitter_spectrum.shape != (len(harmonics),):
+            raise ValueError(
+                f"jitter_spectrum must have one weight per harmonic {harmonics}, "
+                f"got shape {self.jitter_spectrum.shape}"
+            )
+        self.jitter_coherence = _leaf(jitter_coherence)
+        self.noise_level = _leaf(noise_level)
+        self.dust_density = _leaf(dust_density)
+        self.fungus_density = _leaf(fungus_density)
+        self.dust_size = _leaf(dust_size)
+        self.dust_opacity = _leaf(dust_opacity)
+        self.dust_height = _leaf(dust_height)
+        self.dust_image = None if dust_image is None else _leaf(dust_image)
+        if self.dust_image is not None and (
+            self.dust_image.ndim != 2 or min(self.dust_image.shape) < 2
+        ):
+            raise ValueError(f"dust_image must be (rows, cols), both >= 2: {self.dust_image.shape}")
+        self.key = jr.PRNGKey(seed) if key is None else key
+
+    def evaluate(self, x, y, radius):
+        x, y, dtype = _coords(x, y)
+        p = _cast(self, dtype)
+        r = jnp.asarray(radius).astype(dtype)
+        h = ring_height(p, x, y, r) + value_noise(p, x, y, r)
+        dh, t = dust(p, x, y, r)
+        return h + dh, t

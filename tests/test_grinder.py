@@ -1,0 +1,255 @@
+"""The virtual grinder (jaxbokeh.grinder): zero fields, the sinusoidal ring's analytic
+slope (analytic mode and textures), texture vs analytic mode at nodes and between them,
+finite-difference gradients in float64, no NaN at r = 0 / the rim, float32 textures."""
+
+from __future__ import annotations
+
+import math
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from jaxbokeh.grinder import (
+    NM_PER_MM,
+    AnalyticGrinder,
+    GrinderParams,
+    NormalMap,
+    SinusoidalRing,
+    analytic_slope,
+    grid,
+    grinder_surface,
+    height,
+    height_map,
+    lookup,
+    normal_map,
+    normal_rgb,
+    perturb,
+    slopes_from_heights,
+    transmission,
+)
+
+R = 3.0  # mm
+
+
+def _small(**kw) -> GrinderParams:
+    """A cheap grinder for tests: 12 rings, a coarse noise lattice, a few dust particles."""
+    base = dict(
+        rings=12,
+        jitter_amplitude=0.03,
+        noise_cells=8,
+        noise_level=3.0,
+        dust_density=0.2,
+        fungus_density=0.05,
+        dust_size=0.3,
+        dust_max=6,
+        filaments=1,
+        filament_segments=3,
+    )
+    base.update(kw)
+    return GrinderParams(**base)
+
+
+def _points(n: int, radius: float, seed: int = 0, rmin: float = 0.0):
+    """n random points over the disc rmin <= r <= radius (mm)."""
+    rng = np.random.default_rng(seed)
+    r = np.sqrt(rng.uniform((rmin / radius) ** 2, 1, n)) * radius
+    t = rng.uniform(0, 2 * math.pi, n)
+    return jnp.asarray(r * np.cos(t)), jnp.asarray(r * np.sin(t))
+
+
+def _sin_slope(a, period, phase, x, y):
+    r = np.hypot(x, y)
+    dhdr = a * 2 * math.pi / period * np.cos(2 * math.pi * r / period + phase)
+    return dhdr * x / r / NM_PER_MM, dhdr * y / r / NM_PER_MM
+
+
+def test_zero_grinder_is_flat_and_clear():
+    p = _small(ring_amplitude=0.0, noise_level=0.0, dust_density=0.0, fungus_density=0.0)
+    x, y = _points(200, R)
+    sx, sy, t = analytic_slope(p, x, y, R)
+    assert np.all(np.asarray(sx) == 0) and np.all(np.asarray(sy) == 0)
+    assert np.all(np.asarray(t) == 1) and np.all(np.asarray(height(p, x, y, R)) == 0)
+    for method in ("autodiff", "central"):
+        nm = normal_map(p, R, 32, method)
+        assert np.all(np.asarray(nm.data[..., :2]) == 0)
+        assert np.all(np.asarray(nm.data[..., 2]) == 1)
+        dsx, dsy, t = perturb(nm, x, y)
+        assert np.all(np.asarray(dsx) == 0) and np.all(np.asarray(t) == 1)
+
+
+def test_sinusoidal_ring_analytic_slope():
+    a, period, phase = 10.0, 0.5, 0.3
+    field = SinusoidalRing(a, period, phase)
+    x, y = _points(500, R, rmin=0.01)
+    sx, sy, t = analytic_slope(field, x, y, R)
+    ex, ey = _sin_slope(a, period, phase, np.asarray(x), np.asarray(y))
+    np.testing.assert_allclose(sx, ex, rtol=1e-12, atol=1e-18)
+    np.testing.assert_allclose(sy, ey, rtol=1e-12, atol=1e-18)
+    assert np.all(np.asarray(t) == 1)
+
+
+@pytest.mark.parametrize("method", ["autodiff", "central"])
+def test_sinusoidal_ring_texture_within_one_percent(method):
+    a, period, phase = 10.0, 0.5, 0.3
+    n = 1201  # 0.005 mm nodes: 100 per period
+    nm = normal_map(SinusoidalRing(a, period, phase), R, n, method)
+    x, y = _points(4000, R, seed=1, rmin=0.05)  # away from the cone point at r = 0
+    sx, sy, _ = lookup(nm, x, y)
+    ex, ey = _sin_slope(a, period, phase, np.asarray(x), np.asarray(y))
+    peak = a * 2 * math.pi / period / NM_PER_MM
+    err = max(np.max(np.abs(sx - ex)), np.max(np.abs(sy - ey))) / peak
+    assert err <= 0.01, err
+
+
+def test_texture_matches_analytic_mode_at_nodes():
+    p = _small()
+    nm = normal_map(p, R, 65)
+    x, y = grid(R, 65)
+    sx, sy, t = analytic_slope(p, x, y, R)
+    ref = jnp.stack([sx, sy, t], axis=-1)
+    np.testing.assert_allclose(nm.data, ref, rtol=0, atol=1e-13 * float(jnp.max(jnp.abs(ref))))
+    # lookup exactly at the nodes returns the node values
+    np.testing.assert_allclose(jnp.stack(lookup(nm, x, y), axis=-1), nm.data, atol=1e-18)
+    # the hook in both modes
+    an = AnalyticGrinder(p, R)
+    np.testing.assert_allclose(jnp.stack(perturb(an, x, y), -1), ref, atol=1e-18)
+    assert isinstance(grinder_surface(p, R, None), AnalyticGrinder)
+    assert isinstance(grinder_surface(p, R, 65), NormalMap)
+
+
+@pytest.mark.slow
+def test_texture_converges_to_analytic_mode():
+    """Bilinear lookup between nodes: second order in the node spacing."""
+    p = _small(dust_height=0.0, dust_size=0.5)
+    x, y = _points(3000, R, seed=2)
+    ex, ey, _ = analytic_slope(p, x, y, R)
+    errs = []
+    for n in (97, 193, 385):
+        sx, sy, _ = lookup(normal_map(p, R, n), x, y)
+        errs.append(float(jnp.max(jnp.abs(jnp.stack([sx - ex, sy - ey])))))
+    scale = float(jnp.max(jnp.abs(jnp.stack([ex, ey]))))
+    assert errs[-1] < 0.02 * scale
+    assert errs[0] / errs[1] > 3 and errs[1] / errs[2] > 3, errs
+
+
+def test_central_differences_converge():
+    """The height map's central differences at the nodes: second order, on the sinusoid."""
+    a, period, phase = 10.0, 0.5, 0.3
+    field = SinusoidalRing(a, period, phase)
+    errs = []
+    for n in (151, 301, 601):
+        nm = slopes_from_heights(height_map(field, R, n))
+        gx, gy = (np.asarray(g) for g in grid(R, n))
+        ok = np.hypot(gx, gy) > 0.2  # the cone point at r = 0 spoils a few nodes
+        ex, ey = _sin_slope(a, period, phase, gx[ok], gy[ok])
+        d = np.stack([np.asarray(nm.data[..., 0])[ok] - ex, np.asarray(nm.data[..., 1])[ok] - ey])
+        errs.append(np.max(np.abs(d)) / (a * 2 * math.pi / period / NM_PER_MM))
+    assert errs[-1] < 0.01
+    assert errs[0] / errs[1] > 3.5 and errs[1] / errs[2] > 3.5, errs
+
+
+def test_gradients_match_finite_differences():
+    """d/dtheta of a scalar of the slope map, theta = ring amplitude, jitter amplitude,
+    noise level, spacing irregularity: autodiff against central differences (float64)."""
+    names = ("ring_amplitude", "jitter_amplitude", "noise_level", "spacing_irregularity")
+    p = _small()
+    x, y = grid(R, 40)
+
+    @jax.jit
+    def loss(v):
+        q = eqx.tree_at(lambda q: [getattr(q, k) for k in names], p, list(v))
+        nm = normal_map(q, R, 40)
+        sx, sy, t = nm.data[..., 0], nm.data[..., 1], nm.data[..., 2]
+        return jnp.mean((sx * sx + sy * sy) * t) * 1e8 + jnp.mean(sx * jnp.sin(x) - sy * y) * 1e4
+
+    v0 = jnp.stack([getattr(p, k) for k in names])
+    g = jax.grad(loss)(v0)
+    for i, name in enumerate(names):
+        eps = 1e-5 * max(1.0, abs(float(v0[i])))
+        e = jnp.zeros_like(v0).at[i].set(eps)
+        fd = (loss(v0 + e) - loss(v0 - e)) / (2 * eps)
+        assert np.isfinite(g[i]) and abs(float(g[i])) > 0, name
+        np.testing.assert_allclose(g[i], fd, rtol=1e-6, err_msg=name)
+
+
+def test_dust_transmission_and_opacity_gradient():
+    p = _small()
+    x, y = grid(R, 64)
+    t = transmission(p, x, y, R)
+    assert float(jnp.min(t)) < 0.5 and float(jnp.max(t)) == 1.0
+    assert float(jnp.min(t)) >= 0
+
+    def mean_t(op):
+        return jnp.mean(transmission(eqx.tree_at(lambda q: q.dust_opacity, p, op), x, y, R))
+
+    g = jax.grad(mean_t)(p.dust_opacity)
+    fd = (mean_t(p.dust_opacity + 1e-6) - mean_t(p.dust_opacity - 1e-6)) / 2e-6
+    assert float(g) < 0
+    np.testing.assert_allclose(g, fd, rtol=1e-6)
+    img = jnp.full((8, 8), 0.5)
+    q = _small(dust_image=img)
+    np.testing.assert_allclose(transmission(q, x, y, R), 0.5 * t, rtol=1e-12)
+
+
+def test_no_nan_at_centre_rim_and_beyond():
+    p = _small()
+    pts = [(0.0, 0.0), (R, 0.0), (0.0, -R), (R, R), (1.5 * R, -2 * R), (1e-9, 0.0)]
+    x = jnp.asarray([a for a, _ in pts])
+    y = jnp.asarray([b for _, b in pts])
+    nm = normal_map(p, R, 33)
+    for surf in (nm, AnalyticGrinder(p, R), AnalyticGrinder(SinusoidalRing(), R)):
+        vals = jnp.stack(perturb(surf, x, y))
+        assert bool(jnp.all(jnp.isfinite(vals)))
+
+        def total(x, y, surf=surf):
+            return jnp.sum(jnp.stack(perturb(surf, x, y)))
+
+        gx, gy = jax.grad(total, argnums=(0, 1))(x, y)
+        assert bool(jnp.all(jnp.isfinite(gx))) and bool(jnp.all(jnp.isfinite(gy)))
+    grads = eqx.filter_grad(lambda q: jnp.sum(jnp.stack(analytic_slope(q, x, y, R))))(p)
+    leaves = jax.tree.leaves(eqx.filter(grads, eqx.is_inexact_array))
+    assert all(bool(jnp.all(jnp.isfinite(g))) for g in leaves)
+    assert bool(jnp.all(jnp.isfinite(nm.data)))
+    rgb = normal_rgb(nm, 1e3)
+    assert float(jnp.min(rgb)) >= 0 and float(jnp.max(rgb)) <= 1
+
+
+def test_float32_texture_matches_float64():
+    p = _small()
+    r32 = jnp.asarray(R, jnp.float32)
+    nm32 = normal_map(p, r32, 65)
+    nm64 = normal_map(p, R, 65)
+    assert nm32.data.dtype == jnp.float32
+    scale = float(jnp.max(jnp.abs(nm64.data[..., :2])))
+    np.testing.assert_allclose(nm32.data[..., :2], nm64.data[..., :2], atol=2e-4 * scale)
+    np.testing.assert_allclose(nm32.data[..., 2], nm64.data[..., 2], atol=1e-5)
+    x, y = _points(100, R)
+    x32, y32 = x.astype(jnp.float32), y.astype(jnp.float32)
+    out = lookup(nm32, x32, y32)
+    assert all(o.dtype == jnp.float32 for o in out)
+    a32 = analytic_slope(p, x32, y32, r32)
+    assert all(o.dtype == jnp.float32 and bool(jnp.all(jnp.isfinite(o))) for o in a32)
+
+
+def test_ring_pattern_is_concentric_rings():
+    """80 rings over the radius: the azimuthal mean of the ring height oscillates about 80
+    times from the centre to the rim."""
+    p = GrinderParams(noise_level=0.0, dust_density=0.0, fungus_density=0.0, jitter_amplitude=0.0)
+    r = jnp.linspace(0.0, 12.0, 4001)
+    h = np.asarray(height(p, r, jnp.zeros_like(r), 12.0))
+    peaks = np.sum((h[1:-1] > h[:-2]) & (h[1:-1] > h[2:]))
+    assert 60 <= peaks <= 80, peaks
+
+
+def test_invalid_parameters():
+    with pytest.raises(ValueError, match="rings"):
+        GrinderParams(rings=0)
+    with pytest.raises(ValueError, match="jitter_spectrum"):
+        GrinderParams(jitter_harmonics=(1, 2), jitter_spectrum=(1.0, 2.0, 3.0))
+    with pytest.raises(ValueError, match="method"):
+        normal_map(SinusoidalRing(), R, 8, "sobel")
+    with pytest.raises(ValueError, match="resolution"):
+        grid(R, 1)
