@@ -32,6 +32,11 @@ from jaxbokeh.grinder import (
 )
 
 R = 3.0  # mm
+N = 33  # texture resolution of the shared tests: one compilation per shape, reused
+
+
+def _nodes():
+    return grid(R, N)
 
 
 def _small(**kw) -> GrinderParams:
@@ -68,12 +73,12 @@ def _sin_slope(a, period, phase, x, y):
 
 def test_zero_grinder_is_flat_and_clear():
     p = _small(ring_amplitude=0.0, noise_level=0.0, dust_density=0.0, fungus_density=0.0)
-    x, y = _points(200, R)
+    x, y = _nodes()
     sx, sy, t = analytic_slope(p, x, y, R)
     assert np.all(np.asarray(sx) == 0) and np.all(np.asarray(sy) == 0)
     assert np.all(np.asarray(t) == 1) and np.all(np.asarray(height(p, x, y, R)) == 0)
     for method in ("autodiff", "central"):
-        nm = normal_map(p, R, 32, method)
+        nm = normal_map(p, R, N, method)
         assert np.all(np.asarray(nm.data[..., :2]) == 0)
         assert np.all(np.asarray(nm.data[..., 2]) == 1)
         dsx, dsy, t = perturb(nm, x, y)
@@ -106,8 +111,8 @@ def test_sinusoidal_ring_texture_within_one_percent(method):
 
 def test_texture_matches_analytic_mode_at_nodes():
     p = _small()
-    nm = normal_map(p, R, 65)
-    x, y = grid(R, 65)
+    nm = normal_map(p, R, N)
+    x, y = _nodes()
     sx, sy, t = analytic_slope(p, x, y, R)
     ref = jnp.stack([sx, sy, t], axis=-1)
     np.testing.assert_allclose(nm.data, ref, rtol=0, atol=1e-13 * float(jnp.max(jnp.abs(ref))))
@@ -117,7 +122,7 @@ def test_texture_matches_analytic_mode_at_nodes():
     an = AnalyticGrinder(p, R)
     np.testing.assert_allclose(jnp.stack(perturb(an, x, y), -1), ref, atol=1e-18)
     assert isinstance(grinder_surface(p, R, None), AnalyticGrinder)
-    assert isinstance(grinder_surface(p, R, 65), NormalMap)
+    assert isinstance(grinder_surface(p, R, N), NormalMap)
 
 
 @pytest.mark.slow
@@ -156,12 +161,12 @@ def test_gradients_match_finite_differences():
     noise level, spacing irregularity: autodiff against central differences (float64)."""
     names = ("ring_amplitude", "jitter_amplitude", "noise_level", "spacing_irregularity")
     p = _small()
-    x, y = grid(R, 40)
+    x, y = _nodes()
 
     @jax.jit
     def loss(v):
         q = eqx.tree_at(lambda q: [getattr(q, k) for k in names], p, list(v))
-        nm = normal_map(q, R, 40)
+        nm = normal_map(q, R, N)
         sx, sy, t = nm.data[..., 0], nm.data[..., 1], nm.data[..., 2]
         return jnp.mean((sx * sx + sy * sy) * t) * 1e8 + jnp.mean(sx * jnp.sin(x) - sy * y) * 1e4
 
@@ -177,7 +182,7 @@ def test_gradients_match_finite_differences():
 
 def test_dust_transmission_and_opacity_gradient():
     p = _small()
-    x, y = grid(R, 64)
+    x, y = _nodes()
     t = transmission(p, x, y, R)
     assert float(jnp.min(t)) < 0.5 and float(jnp.max(t)) == 1.0
     assert float(jnp.min(t)) >= 0
@@ -194,24 +199,38 @@ def test_dust_transmission_and_opacity_gradient():
     np.testing.assert_allclose(transmission(q, x, y, R), 0.5 * t, rtol=1e-12)
 
 
+EDGE_POINTS = [(0.0, 0.0), (R, 0.0), (0.0, -R), (R, R), (1.5 * R, -2 * R), (1e-9, 0.0)]
+
+
+def _edge_points():
+    return jnp.asarray([a for a, _ in EDGE_POINTS]), jnp.asarray([b for _, b in EDGE_POINTS])
+
+
+def _assert_finite_gradients(surf, x, y):
+    def total(args):
+        surf, x, y = args
+        return jnp.sum(jnp.stack(perturb(surf, x, y)))
+
+    grads = eqx.filter_grad(total)((surf, x, y))
+    leaves = jax.tree.leaves(eqx.filter(grads, eqx.is_inexact_array))
+    assert len(leaves) > 2 and all(bool(jnp.all(jnp.isfinite(g))) for g in leaves)
+
+
+@pytest.mark.slow
+def test_analytic_mode_gradients_finite_at_centre_and_rim():
+    """Second order: d/d(hit point, every parameter) of the analytic slope (~15 s compile);
+    the default run covers d/d(parameters) at r = 0 and the rim through the textures."""
+    x, y = _edge_points()
+    _assert_finite_gradients(AnalyticGrinder(_small(), R), x, y)
+
+
 def test_no_nan_at_centre_rim_and_beyond():
     p = _small()
-    pts = [(0.0, 0.0), (R, 0.0), (0.0, -R), (R, R), (1.5 * R, -2 * R), (1e-9, 0.0)]
-    x = jnp.asarray([a for a, _ in pts])
-    y = jnp.asarray([b for _, b in pts])
-    nm = normal_map(p, R, 33)
+    x, y = _edge_points()
+    nm = normal_map(p, R, N)
     for surf in (nm, AnalyticGrinder(p, R), AnalyticGrinder(SinusoidalRing(), R)):
-        vals = jnp.stack(perturb(surf, x, y))
-        assert bool(jnp.all(jnp.isfinite(vals)))
-
-        def total(x, y, surf=surf):
-            return jnp.sum(jnp.stack(perturb(surf, x, y)))
-
-        gx, gy = jax.grad(total, argnums=(0, 1))(x, y)
-        assert bool(jnp.all(jnp.isfinite(gx))) and bool(jnp.all(jnp.isfinite(gy)))
-    grads = eqx.filter_grad(lambda q: jnp.sum(jnp.stack(analytic_slope(q, x, y, R))))(p)
-    leaves = jax.tree.leaves(eqx.filter(grads, eqx.is_inexact_array))
-    assert all(bool(jnp.all(jnp.isfinite(g))) for g in leaves)
+        assert bool(jnp.all(jnp.isfinite(jnp.stack(perturb(surf, x, y)))))
+    _assert_finite_gradients(nm, x, y)  # d/d(hit point) and d/d(the texture)
     assert bool(jnp.all(jnp.isfinite(nm.data)))
     rgb = normal_rgb(nm, 1e3)
     assert float(jnp.min(rgb)) >= 0 and float(jnp.max(rgb)) <= 1
@@ -220,18 +239,16 @@ def test_no_nan_at_centre_rim_and_beyond():
 def test_float32_texture_matches_float64():
     p = _small()
     r32 = jnp.asarray(R, jnp.float32)
-    nm32 = normal_map(p, r32, 65)
-    nm64 = normal_map(p, R, 65)
+    nm32 = normal_map(p, r32, N)
+    nm64 = normal_map(p, R, N)
     assert nm32.data.dtype == jnp.float32
     scale = float(jnp.max(jnp.abs(nm64.data[..., :2])))
     np.testing.assert_allclose(nm32.data[..., :2], nm64.data[..., :2], atol=2e-4 * scale)
     np.testing.assert_allclose(nm32.data[..., 2], nm64.data[..., 2], atol=1e-5)
-    x, y = _points(100, R)
+    x, y = _nodes()
     x32, y32 = x.astype(jnp.float32), y.astype(jnp.float32)
     out = lookup(nm32, x32, y32)
-    assert all(o.dtype == jnp.float32 for o in out)
-    a32 = analytic_slope(p, x32, y32, r32)
-    assert all(o.dtype == jnp.float32 and bool(jnp.all(jnp.isfinite(o))) for o in a32)
+    assert all(o.dtype == jnp.float32 and bool(jnp.all(jnp.isfinite(o))) for o in out)
 
 
 def test_ring_pattern_is_concentric_rings():

@@ -40,11 +40,11 @@ class GrinderParams(AbstractHeightField):
       ring_width (0.35): Gaussian sigma of a ring, as a fraction of the mean spacing R / N.
       spacing_irregularity (0.6): ring radii are displaced by U(-1/2, 1/2) x this x spacing.
       amplitude_irregularity (0.3): relative RMS ring-to-ring amplitude scatter.
-      jitter_amplitude (mm, 0.04): RMS radial swing of a ring.
+      jitter_amplitude (mm, 0.06): RMS radial swing of a ring.
       jitter_harmonics (static tuple of ints, (1, 2, 3, 5)): angular frequencies of the
         swing, cycles per turn (integers: the field is continuous across theta = +-pi).
       jitter_spectrum ((M,), (1, 0.5, 0.3, 0.15)): relative weight of each harmonic.
-      jitter_coherence (0.9): ring-to-ring correlation of the swing, in [0, 1].
+      jitter_coherence (0.8): ring-to-ring correlation of the swing, in [0, 1].
     Noise (`_noise`):
       noise_level (nm, 2): RMS of the polishing noise lattice.
       noise_cells (static int, 256): lattice cells across the diameter 2R.
@@ -95,10 +95,10 @@ class GrinderParams(AbstractHeightField):
         ring_width=0.35,
         spacing_irregularity=0.6,
         amplitude_irregularity=0.3,
-        jitter_amplitude=0.04,
+        jitter_amplitude=0.06,
         jitter_harmonics: tuple[int, ...] = (1, 2, 3, 5),
         jitter_spectrum=(1.0, 0.5, 0.3, 0.15),
-        jitter_coherence=0.9,
+        jitter_coherence=0.8,
         noise_level=2.0,
         noise_cells: int = 256,
         dust_density=0.03,
