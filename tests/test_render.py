@@ -153,3 +153,21 @@ def test_finite_light_delivers_its_solid_angle():
     # on axis: the disc is centred on the axis
     cy, cx = (np.array(np.nonzero(img > 0.05 * img.max())).mean(1) + 0.5) - 32
     assert abs(cx) < 1.0 and abs(cy) < 1.0
+
+
+def test_frft_block_rings_the_edge_and_keeps_the_flux(tmp_path):
+    path = _write(tmp_path, f"lens: {RF50}\nfocus: {{object_distance_mm: 2000.0}}\n"
+                            "sensor: {pixels: 128}\nrays: 64\nfrft: {alpha: auto}\n")  # fmt: skip
+    cfg = load_render_config(path)
+    setup = setup_render(cfg)
+    rung, _ = render_config(setup, progress=False)
+    order = setup.notes["frft"]
+    assert 0.01 < order["alpha"] < 0.5 and order["blur_diameter_mm"] > 0  # 0.04 at 128 px
+    plain_cfg = load_render_config(_write(tmp_path, path.read_text().replace(
+        "frft: {alpha: auto}\n", "")))  # fmt: skip
+    plain, _ = render_config(setup_render(plain_cfg), progress=False)
+    assert abs(rung.sum() / plain.sum() - 1) < 1e-4  # energy kept (Parseval + rescale)
+    assert np.abs(rung - plain).sum() > 1e-3 * plain.sum()  # it does something
+    assert np.isfinite(rung).all() and rung.min() >= -1e-6 * rung.max()
+    with pytest.raises(RenderConfigError, match="frft.alpha"):
+        load_render_config(_write(tmp_path, f"lens: {RF50}\nfrft: {{alpha: 2.5}}\n"))

@@ -11,6 +11,8 @@
     rays: 512                         # entrance grid side (rays^2 rays)
     solver: {method: false_position, iterations: 2}         # optional (default: trace's)
     png: {exposure: null, percentile: 99.9}
+    frft: {alpha: auto, pad: 2}       # optional: Fresnel ringing at the aperture's edge;
+                                      # alpha: a number or auto (from the Fresnel number)
 
 Later issues add top-level blocks (`grinder:`, `frft:`). Unknown keys are errors. Every
 error names the file, the key and the value.
@@ -28,7 +30,7 @@ __all__ = ["RenderConfig", "RenderConfigError", "load_render_config", "RENDER_KE
 
 RENDER_KEYS = {
     "name", "lens", "wavelength_nm", "focus", "light", "aperture", "sensor", "rays", "solver",
-    "png",
+    "png", "frft",
 }  # fmt: skip
 _SUB = {
     "focus": {"object_distance_mm", "defocus_mm", "method"},
@@ -45,6 +47,7 @@ _SUB = {
     "sensor": {"pixels", "size_mm", "centre_mm"},
     "solver": {"method", "iterations"},
     "png": {"exposure", "percentile"},
+    "frft": {"alpha", "pad"},
 }
 
 
@@ -67,6 +70,7 @@ class RenderConfig:
     rays: int
     solver: dict | None
     png: dict
+    frft: dict | None = None
 
 
 def _err(path, key, value, why):
@@ -206,6 +210,19 @@ def _solver(path, raw):
     return dict(method=method, iterations=its)
 
 
+def _frft(path, raw):
+    if raw.get("frft") is None:
+        return None
+    b = _block(path, raw, "frft")
+    alpha = b.get("alpha", "auto")
+    if alpha != "auto":
+        alpha = _number(path, "frft.alpha", alpha)
+        if not -2.0 < alpha < 2.0:
+            raise _err(path, "frft.alpha", alpha, "expected -2 < alpha < 2 or 'auto'")
+    pad = _number(path, "frft.pad", b.get("pad", 2), integer=True, positive=True)
+    return dict(alpha=alpha, pad=pad)
+
+
 def load_render_config(path: str | pathlib.Path, rays: int | None = None) -> RenderConfig:
     """Read and check a render config; `rays` overrides its `rays`."""
     path = pathlib.Path(path)
@@ -243,6 +260,7 @@ def load_render_config(path: str | pathlib.Path, rays: int | None = None) -> Ren
         sensor=_sensor(path, raw),
         rays=n,
         solver=_solver(path, raw),
+        frft=_frft(path, raw),
         png=dict(
             exposure=None
             if exposure is None

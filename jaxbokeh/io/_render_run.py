@@ -16,7 +16,7 @@ from jaxbokeh.io._image import load_aperture_texture, write_exr, write_png
 from jaxbokeh.io._lens_io import load_lens
 from jaxbokeh.io._render_config import RenderConfig
 
-__all__ = ["RenderSetup", "setup_render", "render_config", "write_render"]
+__all__ = ["RenderSetup", "setup_render", "render_config", "write_render", "fresnel_order"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -31,6 +31,7 @@ class RenderSetup:
     window: tuple
     solver: object
     probe: object
+    notes: dict = dataclasses.field(default_factory=dict)  # filled by render (FrFT order)
 
 
 def _aperture(cfg: RenderConfig, lens):
@@ -77,8 +78,39 @@ def setup_render(cfg: RenderConfig, dtype=jnp.float32) -> RenderSetup:
     return RenderSetup(cfg, lens, light, aperture, sensor, probe.window, solver, probe)
 
 
+def _blur_diameter(image, pitch: float) -> float:
+    """Equal-area diameter (mm) of the lit texture: pixels above 10% of its 99th percentile."""
+    lit = image[image > 0]
+    if not lit.size:
+        return 0.0
+    level = 0.1 * np.percentile(lit, 99)
+    return 2 * math.sqrt(np.count_nonzero(image > level) / math.pi) * pitch
+
+
+def fresnel_order(setup: RenderSetup, image) -> dict:
+    """The FrFT order of a texture's edge ringing from its Fresnel number: the blur
+    diameter measured on the texture, the paraxial working f-number and exit pupil, the
+    sign of the defocus from the paraxial focus (`jaxbokeh.fourier.fresnel_alpha`)."""
+    from jaxbokeh.fourier import fresnel_alpha
+    from jaxbokeh.lens import paraxial
+
+    lam = setup.config.wavelength_nm
+    obj = setup.config.focus["object_distance_mm"]
+    px = paraxial(setup.lens, lam, object_distance=math.inf)
+    fno, xpd = float(px.working_fno), float(px.xpd)
+    defocus = float(setup.lens.thickness[-1]) - float(px.bfl)
+    pitch, n = float(setup.sensor.pitch), int(setup.sensor.shape[-1])
+    d = _blur_diameter(np.asarray(image), pitch)
+    kw = dict(pupil_diameter_mm=xpd, behind_focus=defocus > 0)
+    alpha = float(fresnel_alpha(d, fno, lam, n, pitch, **kw))
+    return dict(alpha=alpha, blur_diameter_mm=d, working_fno=fno, exit_pupil_mm=xpd,
+                defocus_mm=defocus, focus_object_distance_mm=obj)  # fmt: skip
+
+
 def render_config(setup: RenderSetup, rays: int | None = None, progress=None):
-    """The bokeh texture of a set-up render; returns (image as NumPy float32, seconds)."""
+    """The bokeh texture of a set-up render, with the config's `frft:` ringing if any;
+    returns (image as NumPy float32, seconds). The FrFT order used (and, for `alpha: auto`,
+    its inputs) is left in `setup.notes["frft"]`."""
     from jaxbokeh.render import render_bokeh
 
     n = setup.config.rays if rays is None else rays
@@ -88,6 +120,14 @@ def render_config(setup: RenderSetup, rays: int | None = None, progress=None):
         aperture=setup.aperture, solver=setup.solver,
         wavelength_nm=setup.config.wavelength_nm, progress=progress,
     )  # fmt: skip
+    frft = setup.config.frft
+    if frft is not None:
+        from jaxbokeh.fourier import ringing
+
+        order = fresnel_order(setup, image) if frft["alpha"] == "auto" else {}
+        alpha = order.get("alpha", frft["alpha"])
+        image = ringing(jnp.asarray(image), alpha, pad=frft["pad"])
+        setup.notes["frft"] = dict(order, alpha=float(alpha), pad=frft["pad"])
     image = np.asarray(image, np.float32)
     return image, time.perf_counter() - t0
 
@@ -116,6 +156,7 @@ def write_render(setup: RenderSetup, image, out_dir, seconds: float | None = Non
         max=float(image.max()),
         nonzero_fraction=float(np.mean(image > 0)),
         seconds=None if seconds is None else round(seconds, 3),
+        frft=setup.notes.get("frft"),
         exr=str(out / f"{name}.exr"),
         png=str(out / f"{name}.png"),
     )
