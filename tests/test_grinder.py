@@ -28,6 +28,7 @@ from jaxbokeh.grinder import (
     normal_rgb,
     perturb,
     slopes_from_heights,
+    suggested_resolution,
     transmission,
 )
 
@@ -270,3 +271,9 @@ def test_invalid_parameters():
         normal_map(SinusoidalRing(), R, 8, "sobel")
     with pytest.raises(ValueError, match="resolution"):
         grid(R, 1)
+
+
+def test_suggested_resolution():
+    assert suggested_resolution(GrinderParams()) == 2048  # 4 nodes per ring sigma
+    assert suggested_resolution(_small()) >= 4 * 12 * 2 / 0.35
+    assert suggested_resolution(SinusoidalRing()) == 1025

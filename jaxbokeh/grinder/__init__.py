@@ -28,6 +28,7 @@ from jaxbokeh.grinder._texture import (
     normal_map,
     normal_rgb,
     slopes_from_heights,
+    suggested_resolution,
 )
 
 __all__ = [
@@ -49,5 +50,6 @@ __all__ = [
     "normal_rgb",
     "perturb",
     "slopes_from_heights",
+    "suggested_resolution",
     "transmission",
 ]

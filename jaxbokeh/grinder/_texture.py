@@ -11,10 +11,13 @@ the analytic gradient at the nodes (`method="autodiff"`, exact there, so the loo
 with the analytic mode at every node) or from central differences of a `HeightMap`
 (`method="central"`, second-order one-sided at the border: the thesis' height -> normal
 map). Between nodes both are second order in the node spacing: the spacing should resolve
-the rings (some 4 nodes per ring sigma, e.g. n = 2048 for the default 80 rings at R = 12 mm).
+the rings (some 4 nodes per ring sigma: `suggested_resolution`, 2048 for the default 80
+rings at any R).
 """
 
 from __future__ import annotations
+
+import math
 
 import equinox as eqx
 import jax
@@ -42,6 +45,7 @@ __all__ = [
     "normal_map",
     "normal_rgb",
     "slopes_from_heights",
+    "suggested_resolution",
 ]
 
 _BLOCK = 1 << 16  # points per evaluation block: bounds the (points x rings) intermediates
@@ -168,13 +172,34 @@ def lookup(
     return v[..., 0], v[..., 1], v[..., 2]
 
 
+def suggested_resolution(field: AbstractHeightField, nodes_per_sigma: float = 4.0) -> int:
+    """A texture resolution n that resolves `field` (outside jit: reads concrete values).
+
+    For `GrinderParams`: nodes_per_sigma nodes per ring sigma = ring_width R / N, i.e.
+    n = ceil(2 N nodes_per_sigma / ring_width) + 1 (independent of R), and at least four
+    nodes per noise cell; 2048 for the defaults. Other fields: 1025.
+    """
+    rings, width = getattr(field, "rings", None), getattr(field, "ring_width", None)
+    if rings is None or width is None:
+        return 1025
+    n = math.ceil(2 * rings * nodes_per_sigma / max(float(width), 1e-3)) + 1
+    n = max(n, 4 * getattr(field, "noise_cells", 0) + 1)
+    return int(2 ** math.ceil(math.log2(n - 1)))
+
+
 def grinder_surface(
-    field: AbstractHeightField, radius, resolution: int | None = 1024, method: str = "autodiff"
+    field: AbstractHeightField,
+    radius,
+    resolution: int | str | None = "auto",
+    method: str = "autodiff",
 ) -> AbstractGrinderSurface:
-    """What the tracer's hook takes for one surface: a `NormalMap` of the given resolution,
-    or with resolution=None the `AnalyticGrinder` (exact slope at each hit, no texture)."""
+    """What the tracer's hook takes for one surface: a `NormalMap` of the given resolution
+    ("auto": `suggested_resolution`), or with resolution=None the `AnalyticGrinder` (exact
+    slope at each hit, no texture)."""
     if resolution is None:
         return AnalyticGrinder(field, radius)
+    if resolution == "auto":
+        resolution = suggested_resolution(field)
     return normal_map(field, radius, resolution, method)
 
 
