@@ -277,3 +277,11 @@ def test_suggested_resolution():
     assert suggested_resolution(GrinderParams()) == 2048  # 4 nodes per ring sigma
     assert suggested_resolution(_small()) >= 4 * 12 * 2 / 0.35
     assert suggested_resolution(SinusoidalRing()) == 1025
+
+
+def test_for_surface_gives_an_independent_pattern():
+    p = _small()
+    x, y = _nodes()
+    h0, h1 = height(p, x, y, R), height(p.for_surface(1), x, y, R)
+    assert float(jnp.max(jnp.abs(h0 - h1))) > 0.1 * float(jnp.max(jnp.abs(h0)))
+    np.testing.assert_array_equal(height(p.for_surface(1), x, y, R), h1)

@@ -150,6 +150,11 @@ class GrinderParams(AbstractHeightField):
             raise ValueError(f"dust_image must be (rows, cols), both >= 2: {self.dust_image.shape}")
         self.key = jr.PRNGKey(seed) if key is None else key
 
+    def for_surface(self, index: int) -> GrinderParams:
+        """The same parameters with the key folded with `index`: an independent pattern
+        for each ground surface of a lens (one key would give them all the same rings)."""
+        return eqx.tree_at(lambda p: p.key, self, jr.fold_in(self.key, index))
+
     def evaluate(self, x, y, radius):
         x, y, dtype = _coords(x, y)
         p = _cast(self, dtype)
