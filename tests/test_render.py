@@ -171,3 +171,25 @@ def test_frft_block_rings_the_edge_and_keeps_the_flux(tmp_path):
     assert np.isfinite(rung).all() and rung.min() >= -1e-6 * rung.max()
     with pytest.raises(RenderConfigError, match="frft.alpha"):
         load_render_config(_write(tmp_path, f"lens: {RF50}\nfrft: {{alpha: 2.5}}\n"))
+
+
+def test_grinder_block_changes_the_texture_and_zero_amplitude_does_not(tmp_path):
+    sony = ROOT / "configs" / "lenses" / "sony_fe55_f1.8_za_US20150092100_ex1.yaml"
+    base = (
+        f"lens: {sony}\nfocus: {{object_distance_mm: 2000.0}}\nsensor: {{pixels: 96}}\nrays: 96\n"
+    )
+    zero = ("grinder: {resolution: 64, params: {ring_amplitude: 0.0, noise_level: 0.0, "
+            "dust_density: 0.0, fungus_density: 0.0}}\n")  # fmt: skip
+    rings = "grinder: {resolution: 256, params: {rings: 20, ring_amplitude: 5.0}}\n"
+    images = {}
+    for key, extra in (("plain", ""), ("zero", zero), ("rings", rings)):
+        cfg = load_render_config(_write(tmp_path, base + extra))
+        images[key], _ = render_config(setup_render(cfg), progress=False)
+    plain = images["plain"]
+    np.testing.assert_array_equal(images["zero"], plain)
+    assert np.abs(images["rings"] - plain).sum() > 1e-3 * plain.sum()
+    assert np.isfinite(images["rings"]).all()
+    with pytest.raises(RenderConfigError, match="grinder.params.ring_colour"):
+        load_render_config(_write(tmp_path, base + "grinder: {params: {ring_colour: 1}}\n"))
+    with pytest.raises(RenderConfigError, match="grinder.surfaces"):
+        setup_render(load_render_config(_write(tmp_path, base + "grinder: {surfaces: [99]}\n")))

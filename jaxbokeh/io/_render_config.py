@@ -13,6 +13,10 @@
     png: {exposure: null, percentile: 99.9}
     frft: {alpha: auto, pad: 2}       # optional: Fresnel ringing at the aperture's edge;
                                       # alpha: a number or auto (from the Fresnel number)
+    grinder: {surfaces: aspheric, resolution: 1024, seed: 0,   # optional: onion rings, dust
+              params: {rings: 80, ring_amplitude: 20.0, noise_level: 2.0, ...}}
+                                      # params: jaxbokeh.grinder.GrinderParams keywords
+                                      # (heights nm, lengths mm); resolution null: analytic
 
 Later issues add top-level blocks (`grinder:`, `frft:`). Unknown keys are errors. Every
 error names the file, the key and the value.
@@ -30,7 +34,7 @@ __all__ = ["RenderConfig", "RenderConfigError", "load_render_config", "RENDER_KE
 
 RENDER_KEYS = {
     "name", "lens", "wavelength_nm", "focus", "light", "aperture", "sensor", "rays", "solver",
-    "png", "frft",
+    "png", "frft", "grinder",
 }  # fmt: skip
 _SUB = {
     "focus": {"object_distance_mm", "defocus_mm", "method"},
@@ -48,7 +52,14 @@ _SUB = {
     "solver": {"method", "iterations"},
     "png": {"exposure", "percentile"},
     "frft": {"alpha", "pad"},
+    "grinder": {"surfaces", "resolution", "seed", "params"},
 }
+_GRINDER_PARAMS = {
+    "rings", "ring_amplitude", "ring_profile", "ring_width", "spacing_irregularity",
+    "amplitude_irregularity", "jitter_amplitude", "jitter_harmonics", "jitter_spectrum",
+    "jitter_coherence", "noise_level", "noise_cells", "dust_density", "fungus_density",
+    "dust_size", "dust_opacity", "dust_height", "dust_max", "filaments", "filament_segments",
+}  # fmt: skip
 
 
 class RenderConfigError(ValueError):
@@ -71,6 +82,7 @@ class RenderConfig:
     solver: dict | None
     png: dict
     frft: dict | None = None
+    grinder: dict | None = None
 
 
 def _err(path, key, value, why):
@@ -223,6 +235,34 @@ def _frft(path, raw):
     return dict(alpha=alpha, pad=pad)
 
 
+def _grinder(path, raw):
+    if raw.get("grinder") is None:
+        return None
+    b = _block(path, raw, "grinder")
+    surfaces = b.get("surfaces", "aspheric")
+    if surfaces != "aspheric":
+        if not isinstance(surfaces, list) or not surfaces:
+            raise _err(path, "grinder.surfaces", surfaces, "expected 'aspheric' or a list")
+        surfaces = [_number(path, "grinder.surfaces", v, integer=True) for v in surfaces]
+    res = b.get("resolution", 1024)
+    if res is not None:
+        res = _number(path, "grinder.resolution", res, integer=True, positive=True)
+        if res < 16:
+            raise _err(path, "grinder.resolution", res, "expected >= 16 (or null: analytic)")
+    params = b.get("params", {}) or {}
+    if not isinstance(params, dict):
+        raise _err(path, "grinder.params", params, "expected a mapping")
+    for key, value in params.items():
+        if key not in _GRINDER_PARAMS:
+            raise _err(path, f"grinder.params.{key}", value,
+                       f"unknown key (known: {', '.join(sorted(_GRINDER_PARAMS))})")  # fmt: skip
+        values = value if isinstance(value, list) else [value]
+        for v in values:
+            _number(path, f"grinder.params.{key}", v)
+    seed = _number(path, "grinder.seed", b.get("seed", 0), integer=True)
+    return dict(surfaces=surfaces, resolution=res, seed=seed, params=dict(params))
+
+
 def load_render_config(path: str | pathlib.Path, rays: int | None = None) -> RenderConfig:
     """Read and check a render config; `rays` overrides its `rays`."""
     path = pathlib.Path(path)
@@ -261,6 +301,7 @@ def load_render_config(path: str | pathlib.Path, rays: int | None = None) -> Ren
         rays=n,
         solver=_solver(path, raw),
         frft=_frft(path, raw),
+        grinder=_grinder(path, raw),
         png=dict(
             exposure=None
             if exposure is None

@@ -9,6 +9,8 @@ import math
 import pathlib
 import time
 
+import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -31,6 +33,7 @@ class RenderSetup:
     window: tuple
     solver: object
     probe: object
+    grinder: object = None
     notes: dict = dataclasses.field(default_factory=dict)  # filled by render (FrFT order)
 
 
@@ -58,6 +61,42 @@ def _light(cfg: RenderConfig):
     return PointLight.at_field(li["field_deg"], li["distance_mm"], li["azimuth_deg"])
 
 
+def build_grinder(cfg: RenderConfig, lens):
+    """One grinder surface per lens surface (None where not ground) from `grinder:`: the
+    same parameters on each chosen surface over its own clear aperture, with the seed
+    offset by the surface index (each surface gets its own rings and dust)."""
+    from jaxbokeh.grinder import GrinderParams, grinder_surface
+    from jaxbokeh.io._render_config import RenderConfigError
+
+    g = cfg.grinder
+    n = lens.num_surfaces
+    chosen = (
+        [i for i in range(n) if bool(lens.aspheric[i])]
+        if g["surfaces"] == "aspheric"
+        else g["surfaces"]
+    )
+    for i in chosen:
+        if not 0 <= i < n:
+            raise RenderConfigError(
+                f"{cfg.path}: grinder.surfaces: {i}: no such surface (0-{n - 1})"
+            )
+    params = {k: tuple(v) if isinstance(v, list) else v for k, v in g["params"].items()}
+    try:
+        fields = {i: GrinderParams(**params, seed=g["seed"] + i) for i in chosen}
+    except (TypeError, ValueError) as e:
+        raise RenderConfigError(f"{cfg.path}: grinder.params: {e}") from None
+    dtype = lens.dtype
+    return tuple(
+        grinder_surface(
+            jax.tree.map(lambda a: a.astype(dtype) if eqx.is_inexact_array(a) else a, fields[i]),
+            lens.semi_diameter[i], g["resolution"],
+        )
+        if i in fields
+        else None
+        for i in range(n)
+    )  # fmt: skip
+
+
 def setup_render(cfg: RenderConfig, dtype=jnp.float32) -> RenderSetup:
     """Load and focus the lens, build the light and aperture, probe the lens for the
     entrance window and size the sensor around the spot."""
@@ -75,7 +114,8 @@ def setup_render(cfg: RenderConfig, dtype=jnp.float32) -> RenderSetup:
                        solver=solver)  # fmt: skip
     s = cfg.sensor
     sensor = auto_sensor(probe, s["pixels"], s["size_mm"], s["centre_mm"])
-    return RenderSetup(cfg, lens, light, aperture, sensor, probe.window, solver, probe)
+    grinder = None if cfg.grinder is None else build_grinder(cfg, lens)
+    return RenderSetup(cfg, lens, light, aperture, sensor, probe.window, solver, probe, grinder)
 
 
 def _blur_diameter(image, pitch: float) -> float:
@@ -117,7 +157,7 @@ def render_config(setup: RenderSetup, rays: int | None = None, progress=None):
     t0 = time.perf_counter()
     image = render_bokeh(
         setup.lens, setup.light, setup.sensor, n, window=setup.window,
-        aperture=setup.aperture, solver=setup.solver,
+        aperture=setup.aperture, solver=setup.solver, grinder=setup.grinder,
         wavelength_nm=setup.config.wavelength_nm, progress=progress,
     )  # fmt: skip
     frft = setup.config.frft

@@ -130,6 +130,7 @@ def render_bokeh(
     wavelength_nm: float = 587.5618,
     block_rays: int = 1 << 18,
     progress: bool | None = None,
+    grinder=None,
 ) -> jnp.ndarray:
     """The (H, W) bokeh texture: energy per pixel from a light of unit intensity (finite)
     or unit irradiance (at infinity) through an N x N entrance grid.
@@ -145,6 +146,7 @@ def render_bokeh(
         solver: aspheric root finder (default as in `trace`).
         block_rays: rays traced and rasterized together (memory bound).
         progress: print a progress bar on stderr (default: when there are > 4 blocks).
+        grinder: per-surface fabrication errors (`jaxbokeh.grinder`, see `trace`).
     """
     z_plane = entrance_plane_z(lens)
     if window is None:
@@ -160,7 +162,7 @@ def render_bokeh(
             grid.rays.directions.reshape(n, n, 3)[a : b + 1].reshape(-1, 3),
             grid.rays.wavelength,
         )
-        res = trace(lens, rays, solver, aperture=aperture)
+        res = trace(lens, rays, solver, aperture=aperture, grinder=grinder)
         pos = res.positions.reshape(b + 1 - a, n, 3)
         w = grid.weights[a : b + 1] * res.transmission.reshape(b + 1 - a, n)
         ok = res.valid.reshape(b + 1 - a, n)
