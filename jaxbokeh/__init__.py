@@ -5,7 +5,8 @@ the image; radii signed as in patents (+: centre of curvature on the image side)
 """
 
 from jaxbokeh._parallel import use_cpu_cores
-from jaxbokeh.fourier import frft, frft2
+from jaxbokeh.fourier import fresnel_alpha, frft, frft2, ringing
+from jaxbokeh.grinder import GrinderParams, grinder_surface, normal_map
 from jaxbokeh.io import (
     Prescription,
     PrescriptionError,
@@ -62,8 +63,13 @@ __all__ = [
     "PolygonAperture",
     "Sensor",
     "TextureAperture",
+    "GrinderParams",
+    "fresnel_alpha",
     "frft",
     "frft2",
+    "grinder_surface",
+    "normal_map",
+    "ringing",
     "rasterize",
     "render_bokeh",
     "BestFocus",

@@ -63,8 +63,8 @@ def _light(cfg: RenderConfig):
 
 def build_grinder(cfg: RenderConfig, lens):
     """One grinder surface per lens surface (None where not ground) from `grinder:`: the
-    same parameters on each chosen surface over its own clear aperture, with the seed
-    offset by the surface index (each surface gets its own rings and dust)."""
+    same parameters on each chosen surface over its own clear aperture, with its own
+    random pattern (`GrinderParams.for_surface`)."""
     from jaxbokeh.grinder import GrinderParams, grinder_surface
     from jaxbokeh.io._render_config import RenderConfigError
 
@@ -82,7 +82,8 @@ def build_grinder(cfg: RenderConfig, lens):
             )
     params = {k: tuple(v) if isinstance(v, list) else v for k, v in g["params"].items()}
     try:
-        fields = {i: GrinderParams(**params, seed=g["seed"] + i) for i in chosen}
+        base = GrinderParams(**params, seed=g["seed"])
+        fields = {i: base.for_surface(i) for i in chosen}
     except (TypeError, ValueError) as e:
         raise RenderConfigError(f"{cfg.path}: grinder.params: {e}") from None
     dtype = lens.dtype
