@@ -28,3 +28,16 @@ LENS_DIR = ROOT / "configs" / "lenses"
 @pytest.fixture(scope="session")
 def lens_dir():
     return LENS_DIR
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _free_compiled_code():
+    """Drop JAX's compiled executables after each test module.
+
+    XLA:CPU keeps the machine code of every program compiled in the process; the full
+    suite compiles thousands, and late in the run an LLVM compile segfaulted (code memory
+    exhausted, as `experiments/solver_stress.py` hit before it cleared caches between
+    configurations). Modules rarely share compiled shapes, so little is recompiled.
+    """
+    yield
+    jax.clear_caches()
