@@ -25,6 +25,8 @@ import jax.numpy as jnp
 import jax.random as jr
 from jaxtyping import Array, ArrayLike, Float
 
+from jaxbokeh._arrays import as_leaf as _leaf, coords as _coords, safe_sqrt as _safe_sqrt
+
 __all__ = [
     "NM_PER_MM",
     "AbstractHeightField",
@@ -37,31 +39,9 @@ __all__ = [
 NM_PER_MM = 1e6  # heights in nm, lengths in mm: slope = (dh/dx in nm/mm) / NM_PER_MM
 
 
-def _leaf(value) -> Array:
-    """A parameter as a floating array (integers become floats: they must be differentiable)."""
-    a = jnp.asarray(value)
-    return a if jnp.issubdtype(a.dtype, jnp.floating) else a.astype(float)
-
-
-def _coords(x, y):
-    """(x, y) as one floating dtype, broadcast together; that dtype is the computation's."""
-    x, y = jnp.asarray(x), jnp.asarray(y)
-    dtype = jnp.result_type(x, y)
-    if not jnp.issubdtype(dtype, jnp.floating):
-        dtype = jnp.result_type(float)
-    x, y = jnp.broadcast_arrays(x.astype(dtype), y.astype(dtype))
-    return x, y, dtype
-
-
 def _cast(tree, dtype):
     """Every floating leaf of a pytree cast to `dtype` (keys and integers untouched)."""
     return jax.tree.map(lambda a: a.astype(dtype) if eqx.is_inexact_array(a) else a, tree)
-
-
-def _safe_sqrt(a):
-    """sqrt(a) for a >= 0 with a zero (not infinite) derivative at a = 0."""
-    ok = a > 0
-    return jnp.where(ok, jnp.sqrt(jnp.where(ok, a, 1)), 0)
 
 
 def _safe_div(num, den):

@@ -31,6 +31,8 @@ import equinox as eqx
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Bool, Float
 
+from jaxbokeh._arrays import as_leaf as _leaf, coords as _coords, safe_sqrt as _safe_sqrt
+
 __all__ = [
     "AbstractAperture",
     "AbstractShapeAperture",
@@ -39,28 +41,6 @@ __all__ = [
     "TextureAperture",
     "edge_ramp",
 ]
-
-
-def _leaf(value) -> Array:
-    """A parameter as an array; integers become floats (they must be differentiable)."""
-    a = jnp.asarray(value)
-    return a if jnp.issubdtype(a.dtype, jnp.floating) else a.astype(float)
-
-
-def _coords(x, y):
-    """(x, y) as one floating dtype, broadcast together; that dtype is the computation's."""
-    x, y = jnp.asarray(x), jnp.asarray(y)
-    dtype = jnp.result_type(x, y)
-    if not jnp.issubdtype(dtype, jnp.floating):
-        dtype = jnp.result_type(float)
-    x, y = jnp.broadcast_arrays(x.astype(dtype), y.astype(dtype))
-    return x, y, dtype
-
-
-def _safe_sqrt(a):
-    """sqrt(a) for a >= 0 with a zero (not infinite) derivative at a = 0."""
-    ok = a > 0
-    return jnp.where(ok, jnp.sqrt(jnp.where(ok, a, 1)), 0)
 
 
 def edge_ramp(d: Float[ArrayLike, "*shape"], softness) -> Float[Array, "*shape"]:
