@@ -69,6 +69,18 @@ def test_generalized_gaussians_complex64(n):
             assert rel(out, cf.gaussian_frft(x, float(np.float32(a)), *g)) <= 1e-6, (g, a)
 
 
+def test_complex64_data_keeps_a_float64_order():
+    """With x64 on, a float64 order is not rounded to float32 for complex64 data: that
+    rounding alone (1.3 -> 1.29999995) turns Hermite-Gauss mode 400's eigenvalue by
+    400 pi/2 x 4.8e-8 = 3e-5 rad, three times the complex64 goal."""
+    x = grid(1024)
+    psi = cf.hermite_gauss(400, x)
+    for a in [1.3, 0.15]:
+        out = frft(psi.astype(jnp.complex64), a)
+        assert out.dtype == jnp.complex64
+        assert rel(out, cf.hermite_gauss_frft(400, x, a)) <= 1e-6, a
+
+
 @pytest.mark.parametrize("n", [256, 1024])
 def test_hermite_gauss_eigenfunctions(n):
     x = grid(n)

@@ -11,7 +11,7 @@ from jaxtyping import Array, ArrayLike, Complex, Inexact
 from jaxbokeh.fourier._candan import candan_frft
 from jaxbokeh.fourier._chirp import chirp_frft
 from jaxbokeh.fourier._dense import apply_matrix, direct_matrix, frft_matrix
-from jaxbokeh.fourier._grid import as_complex, check_length
+from jaxbokeh.fourier._grid import as_complex, check_length, table_dtype
 
 __all__ = ["METHODS", "frft", "frft2"]
 
@@ -19,10 +19,13 @@ METHODS = ("chirp", "matrix", "direct", "dfrft")
 
 
 def _order(alpha, dtype) -> Array:
+    """The order in the tables' dtype (`table_dtype`: float64 whenever x64 is on, even for
+    complex64 data). Rounding a = 1.3 to float32 alone shifts the phase of Hermite-Gauss
+    mode n by n pi/2 x 4.8e-8, 3e-5 rad at n = 400 on a 1024 grid."""
     alpha = jnp.asarray(alpha)
     if alpha.shape != ():
         raise ValueError(f"the order must be a scalar, got shape {alpha.shape}")
-    return alpha.astype(jnp.finfo(dtype).dtype)
+    return alpha.astype(table_dtype(dtype))
 
 
 def _last_axis(x: Array, alpha: Array, method: str, oversample: int) -> Array:

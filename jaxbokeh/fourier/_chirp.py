@@ -50,6 +50,8 @@ from jaxbokeh.fourier._phases import coefficients, turns
 
 __all__ = ["chirp_frft", "reduce_order"]
 
+BLOCK_ELEMS = 8192  # samples per row block (see `_by_row_blocks`)
+
 
 def reduce_order(alpha) -> tuple[Array, Array]:
     """Split a into (k, beta) with F^a = F^(1 + beta) F^(k - 1), k in {0, 1, 2, 3}.
@@ -109,10 +111,10 @@ def _tables(n: int, beta: Array, cdtype) -> tuple[Array, ...]:
     return tuple(t.astype(cdtype) for t in (chi_out, chi_e, chi_o, ker_e, ker_o))
 
 
-def _core(beta: Array, y: Array, y_odd: Array) -> Array:
+def _core(tables: tuple[Array, ...], y: Array, y_odd: Array) -> Array:
     """F^(1 + beta) from the even (y) and odd (y_odd) half-samples, |beta| <= 1/2."""
     n = y.shape[-1]
-    chi_out, chi_e, chi_o, ker_e, ker_o = _tables(n, beta, y.dtype)
+    chi_out, chi_e, chi_o, ker_e, ker_o = tables
     spec = jnp.fft.fft(y * chi_e, n=2 * n) * ker_e + jnp.fft.fft(y_odd * chi_o, n=2 * n) * ker_o
     return chi_out * jnp.fft.ifft(spec)[..., :n]
 
@@ -122,11 +124,39 @@ def chirp_frft(x: Complex[Array, "... n"], alpha) -> Complex[Array, "... n"]:
     check_length(x.shape[-1])
     if x.dtype != complex_dtype(x.dtype):
         raise TypeError(f"chirp_frft expects complex input, got {x.dtype}")
+    n = x.shape[-1]
     k, beta = reduce_order(jnp.asarray(alpha))
-    y, spectrum = _start(k, x)
-    y_odd = _half_shift(spectrum)
-    out = _core(beta, y, y_odd)
-    # integer orders: exact value F^k x, derivatives (in x and a) still the pipeline's,
-    # so they stay continuous in the order
-    snap = jax.lax.stop_gradient(spectrum - out)
-    return out + jnp.where(beta == 0, snap, jnp.zeros_like(snap))
+    tables = _tables(n, beta, x.dtype)
+
+    def rows(xb):
+        y, spectrum = _start(k, xb)
+        out = _core(tables, y, _half_shift(spectrum))
+        # integer orders: exact value F^k x, derivatives (in x and a) still the pipeline's,
+        # so they stay continuous in the order
+        snap = jax.lax.stop_gradient(spectrum - out)
+        return out + jnp.where(beta == 0, snap, jnp.zeros_like(snap))
+
+    return _by_row_blocks(rows, x)
+
+
+def _by_row_blocks(fn, x: Array, block_elems: int = BLOCK_ELEMS) -> Array:
+    """fn over blocks of rows of x (a `lax.map`), each about `block_elems` samples.
+
+    The pipeline makes ~10 temporaries of twice the input's size. Row blocks that fit in
+    cache, with buffers reused from one loop step to the next, run 2.5-3x faster on
+    XLA:CPU at 1024^2 than the whole array at once (page faults and memory traffic of
+    fresh 16 MB buffers dominate the FFTs there; `experiments/bench_frft.py`).
+    """
+    n = x.shape[-1]
+    lead = x.shape[:-1]
+    flat = x.reshape(-1, n)
+    nrows = flat.shape[0]
+    per = max(1, block_elems // n)
+    if nrows <= per:
+        return fn(flat).reshape(x.shape)
+    nblocks = -(-nrows // per)
+    pad = nblocks * per - nrows
+    if pad:
+        flat = jnp.concatenate([flat, jnp.zeros((pad, n), flat.dtype)])
+    out = jax.lax.map(fn, flat.reshape(nblocks, per, n)).reshape(-1, n)
+    return out[:nrows].reshape(*lead, n)
