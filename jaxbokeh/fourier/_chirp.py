@@ -136,6 +136,8 @@ def chirp_frft(x: Complex[Array, "... n"], alpha) -> Complex[Array, "... n"]:
         snap = jax.lax.stop_gradient(spectrum - out)
         return out + jnp.where(beta == 0, snap, jnp.zeros_like(snap))
 
+    if jax.default_backend() != "cpu":  # one batched pass: a loop of small steps idles a GPU
+        return rows(x)
     return _by_row_blocks(rows, x)
 
 
@@ -143,9 +145,10 @@ def _by_row_blocks(fn, x: Array, block_elems: int = BLOCK_ELEMS) -> Array:
     """fn over blocks of rows of x (a `lax.map`), each about `block_elems` samples.
 
     The pipeline makes ~10 temporaries of twice the input's size. Row blocks that fit in
-    cache, with buffers reused from one loop step to the next, run 2.5-3x faster on
-    XLA:CPU at 1024^2 than the whole array at once (page faults and memory traffic of
-    fresh 16 MB buffers dominate the FFTs there; `experiments/bench_frft.py`).
+    cache, with buffers reused from one loop step to the next, run 2-3x faster on XLA:CPU
+    than the whole array at once (1024^2 complex64: 85 -> 26 ms per axis; 2048^2: 330 ->
+    170 ms), where page faults and memory traffic of fresh 16-64 MB buffers dominate the
+    FFTs. Measured block sizes 1-64 rows: 8192 samples was best at N = 512 and 1024.
     """
     n = x.shape[-1]
     lead = x.shape[:-1]
