@@ -15,7 +15,8 @@ of length 3 s (1/2 .. 3/2) with turning angles ~ N(0, 0.7^2), width 0.2 `dust_si
 coverage exp(-(d / width)^2) from the distance d to the nearest segment. Transmission is
 the product over particles of (1 - opacity x weight x coverage) times the optional image
 (pixel-centre convention of `jaxbokeh.render.TextureAperture` over [-R, R]^2, 1 outside),
-and the dust height is `dust_height` (nm) x (1 - procedural transmission).
+and the dust height is `dust_height` (nm) x (1 - procedural transmission). A zero
+`dust_size` covers nothing (t = 1, like zero densities).
 """
 
 from __future__ import annotations
@@ -48,8 +49,9 @@ def _blobs(p, x, y, radius):
     a = _safe_div(dx * co + dy * so, size)
     b = _safe_div(-dx * so + dy * co, size * aspect)
     q = a * a + b * b
+    cover = jnp.where(size > 0, jnp.exp(-q * q), 0)  # zero size: no dust (not q = 0 everywhere)
     strength = jnp.clip(p.dust_opacity, 0, 1) * _weights(p.dust_density, radius, p.dust_max, dtype)
-    return jnp.prod(1 - strength * jnp.exp(-q * q), axis=-1)
+    return jnp.prod(1 - strength * cover, axis=-1)
 
 
 def _filament_vertices(p, radius, dtype):
