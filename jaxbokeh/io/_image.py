@@ -4,8 +4,9 @@ Pixel arrays are (H, W) for one channel or (H, W, C), row 0 at the top, float32 
 memory. EXR files hold the linear values bit for bit (32-bit float, lossless zip
 compression); PNG files hold `tonemap`ped values quantized to 8 or 16 bits. Reading
 returns float32 as OIIO converts it: integer formats scaled to [0, 1] (code value / max),
-no transfer-curve decoding. Problems with a file raise one `ImageError` naming the file
-and OIIO's message.
+no transfer-curve decoding. Transmission images (aperture textures, dust) are checked
+to lie in [0, 1] (`read_transmission`). Problems with a file raise one `ImageError` naming
+the file and OIIO's message.
 """
 
 from __future__ import annotations
@@ -18,7 +19,9 @@ __all__ = [
     "ImageError",
     "auto_exposure",
     "load_aperture_texture",
+    "load_dust_image",
     "read_image",
+    "read_transmission",
     "tonemap",
     "to_grayscale",
     "write_exr",
@@ -180,23 +183,51 @@ def to_grayscale(image) -> np.ndarray:
     return gray * a[..., -1] if c in (2, 4) else gray
 
 
-def load_aperture_texture(path: str | os.PathLike, radius: float):
-    """A `TextureAperture` from an image file: its grayscale (`to_grayscale`) values are the
-    transmission, used as stored (paint masks linearly: 8-bit code 128 passes 128/255); the
-    image spans the square [-radius, radius]^2 in mm, row 0 at +y."""
-    from jaxbokeh.render._aperture import TextureAperture
+def read_transmission(path: str | os.PathLike, what: str = "transmission") -> np.ndarray:
+    """A transmission image from a file: (H, W) float32 in [0, 1], row 0 at the top.
 
+    One value per pixel (`to_grayscale`: a grey channel as is, RGB as Rec. 709 luminance,
+    alpha multiplying), used as stored: integer formats are code / max (8-bit code 128
+    passes 128/255, no sRGB decoding: paint masks linearly), float formats (EXR) as
+    written. An image smaller than 2 x 2 pixels or a value outside [0, 1] (or not finite)
+    raises `ImageError` naming the file, `what` the image is for, and the first bad pixel.
+    """
     name = os.fspath(path)
     gray = to_grayscale(read_image(name))
     if min(gray.shape) < 2:
-        raise ImageError(
-            f"{name}: an aperture texture needs at least 2 x 2 pixels, got {gray.shape}"
-        )
+        raise ImageError(f"{name}: {what} needs at least 2 x 2 pixels, got {gray.shape}")
     bad = ~np.isfinite(gray) | (gray < 0) | (gray > 1)
     if np.any(bad):
         i, j = np.argwhere(bad)[0]
         raise ImageError(
-            f"{name}: aperture transmission must lie in [0, 1]; {int(bad.sum())} pixel(s) "
-            f"outside, first at row {i}, column {j}: {float(gray[i, j])!r}"
+            f"{name}: {what} must lie in [0, 1]; {int(bad.sum())} pixel(s) outside, "
+            f"first at row {i}, column {j}: {float(gray[i, j])!r}"
         )
-    return TextureAperture(gray, radius)
+    return gray
+
+
+def load_aperture_texture(path: str | os.PathLike, radius: float):
+    """A `TextureAperture` from an image file: its `read_transmission` values are the
+    transmission (paint masks linearly: 8-bit code 128 passes 128/255); the image spans the
+    square [-radius, radius]^2 in mm, row 0 at +y."""
+    from jaxbokeh.render._aperture import TextureAperture
+
+    return TextureAperture(read_transmission(path, "aperture transmission"), radius)
+
+
+def load_dust_image(path: str | os.PathLike) -> np.ndarray:
+    """A dust / fungus transmission image for `jaxbokeh.grinder.GrinderParams(dust_image=)`.
+
+    Returns the (rows, cols) float32 transmission of `read_transmission`: 1 = clear, 0 =
+    opaque; a grey or RGB PNG, EXR, TIFF, ... (8/16-bit codes scale to [0, 1] linearly,
+    float values are used as stored and must lie in [0, 1]). On each ground surface the
+    image spans the square [-R, R]^2 of that surface's clear radius R (mm) in its local
+    frame: row 0 at y = +R, column 0 at x = -R, pixel (i, j) centred on
+    x = -R + (j + 1/2) 2R / cols, y = R - (i + 1/2) 2R / rows (as `TextureAperture`),
+    bilinear between pixel centres, 1 outside the square. It multiplies the procedural dust
+    transmission and adds no height (`jaxbokeh.grinder._dust`). In a render config:
+    `grinder: {params: {dust_image: dust/specks.png}}`, relative to the config file.
+
+        params = GrinderParams(dust_image=load_dust_image("specks.png"))
+    """
+    return read_transmission(path, "dust transmission")

@@ -14,9 +14,11 @@
     frft: {alpha: auto, pad: 2}       # optional: Fresnel ringing at the aperture's edge;
                                       # alpha: a number or auto (from the Fresnel number)
     grinder: {surfaces: aspheric, resolution: 1024, seed: 0,   # optional: onion rings, dust
-              params: {rings: 80, ring_amplitude: 20.0, noise_level: 2.0, ...}}
+              params: {rings: 80, ring_amplitude: 2.0, noise_level: 0.3, ...}}
                                       # params: jaxbokeh.grinder.GrinderParams keywords
-                                      # (heights nm, lengths mm); resolution null: analytic
+                                      # (heights nm, lengths mm); resolution null: analytic;
+                                      # dust_image: an image file (relative to this file)
+                                      # of dust transmission over [-R, R]^2 of each surface
 
 Later issues add top-level blocks (`grinder:`, `frft:`). Unknown keys are errors. Every
 error names the file, the key and the value.
@@ -59,6 +61,7 @@ _GRINDER_PARAMS = {
     "amplitude_irregularity", "jitter_amplitude", "jitter_harmonics", "jitter_spectrum",
     "jitter_coherence", "noise_level", "noise_cells", "dust_density", "fungus_density",
     "dust_size", "dust_opacity", "dust_height", "dust_max", "filaments", "filament_segments",
+    "dust_image",
 }  # fmt: skip
 
 
@@ -252,15 +255,20 @@ def _grinder(path, raw):
     params = b.get("params", {}) or {}
     if not isinstance(params, dict):
         raise _err(path, "grinder.params", params, "expected a mapping")
+    params = dict(params)
     for key, value in params.items():
         if key not in _GRINDER_PARAMS:
             raise _err(path, f"grinder.params.{key}", value,
                        f"unknown key (known: {', '.join(sorted(_GRINDER_PARAMS))})")  # fmt: skip
+        if key == "dust_image":  # read by `build_grinder` (`jaxbokeh.io.load_dust_image`)
+            if value is not None:
+                params[key] = str(_resolve(path, "grinder.params.dust_image", value))
+            continue
         values = value if isinstance(value, list) else [value]
         for v in values:
             _number(path, f"grinder.params.{key}", v)
     seed = _number(path, "grinder.seed", b.get("seed", 0), integer=True)
-    return dict(surfaces=surfaces, resolution=res, seed=seed, params=dict(params))
+    return dict(surfaces=surfaces, resolution=res, seed=seed, params=params)
 
 
 def load_render_config(path: str | pathlib.Path, rays: int | None = None) -> RenderConfig:

@@ -14,7 +14,13 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxbokeh.io._image import load_aperture_texture, write_exr, write_png
+from jaxbokeh.io._image import (
+    ImageError,
+    load_aperture_texture,
+    load_dust_image,
+    write_exr,
+    write_png,
+)
 from jaxbokeh.io._lens_io import load_lens
 from jaxbokeh.io._render_config import RenderConfig
 
@@ -64,7 +70,8 @@ def _light(cfg: RenderConfig):
 def build_grinder(cfg: RenderConfig, lens):
     """One grinder surface per lens surface (None where not ground) from `grinder:`: the
     same parameters on each chosen surface over its own clear aperture, with its own
-    random pattern (`GrinderParams.for_surface`)."""
+    random pattern (`GrinderParams.for_surface`); a `dust_image` file is read here
+    (`load_dust_image`) and the same image spans each chosen surface's [-R, R]^2."""
     from jaxbokeh.grinder import GrinderParams, grinder_surface
     from jaxbokeh.io._render_config import RenderConfigError
 
@@ -81,6 +88,14 @@ def build_grinder(cfg: RenderConfig, lens):
                 f"{cfg.path}: grinder.surfaces: {i}: no such surface (0-{n - 1})"
             )
     params = {k: tuple(v) if isinstance(v, list) else v for k, v in g["params"].items()}
+    image = params.get("dust_image")
+    if image is not None:
+        try:
+            params["dust_image"] = load_dust_image(image)
+        except ImageError as e:
+            why = str(e).removeprefix(f"{image}: ")  # the value already names the file
+            msg = f"{cfg.path}: grinder.params.dust_image: {image!r}: {why}"
+            raise RenderConfigError(msg) from None
     try:
         base = GrinderParams(**params, seed=g["seed"])
         fields = {i: base.for_surface(i) for i in chosen}
