@@ -4,7 +4,8 @@ One row of five panels: the grinding rings alone (concentric circles, radii decr
 from the rim, irregular spacing and amplitudes), + the tool's angular jitter, + polishing
 noise, + dust and fungus (the height map the thesis converts), and the normal map of that
 height map (RGB-encoded normals (n + 1) / 2, slopes exaggerated). Heights in nm over the
-clear aperture in mm; outside the clear aperture the panels are blank.
+clear aperture in mm; outside the clear aperture the panels are blank. The grinder is
+`FIGURE_PARAMS`: 20 nm rings, 2 nm noise, dust and fungus, heavier than the defaults.
 
     python experiments/grinder_figures.py [--resolution 1536] [--radius 12] [--out figures]
 
@@ -20,6 +21,10 @@ import pathlib
 import time
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
+# heavier than the clean GrinderParams defaults (2 nm blended rings, 0.3 nm noise, sparse
+# dust, no fungus), so that each stage of the sequence shows, as in the thesis's figure
+FIGURE_PARAMS = dict(ring_amplitude=20.0, ring_width=0.35, noise_level=2.0,
+                     dust_density=0.03, fungus_density=0.004)  # fmt: skip
 
 
 def stages(base):
@@ -45,7 +50,7 @@ def run(resolution: int, radius: float):
     from jaxbokeh.grinder import GrinderParams, height_map, normal_map, normal_rgb
 
     jax.config.update("jax_enable_x64", False)
-    base = GrinderParams()
+    base = GrinderParams(**FIGURE_PARAMS)
     r = jnp.asarray(radius, jnp.float32)
     maps, rows = [], []
     for title, p in stages(base):

@@ -41,9 +41,13 @@ def _nodes():
 
 
 def _small(**kw) -> GrinderParams:
-    """A cheap grinder for tests: 12 rings, a coarse noise lattice, a few dust particles."""
+    """A cheap grinder for tests: 12 sharp 20 nm rings (not the defaults' faint, blended
+    ones: the texture tests need slopes that vary on the node spacing), a coarse noise
+    lattice, a few dust particles and a filament."""
     base = dict(
         rings=12,
+        ring_amplitude=20.0,
+        ring_width=0.35,
         jitter_amplitude=0.03,
         noise_cells=8,
         noise_level=3.0,
@@ -253,13 +257,34 @@ def test_float32_texture_matches_float64():
 
 
 def test_ring_pattern_is_concentric_rings():
-    """80 rings over the radius: the azimuthal mean of the ring height oscillates about 80
-    times from the centre to the rim."""
-    p = GrinderParams(noise_level=0.0, dust_density=0.0, fungus_density=0.0, jitter_amplitude=0.0)
+    """80 resolved rings (sigma 0.35 of their spacing; the default 0.8 blends neighbours)
+    over the radius: the ring height oscillates about 80 times from the centre to the rim."""
+    p = GrinderParams(
+        ring_width=0.35, noise_level=0.0, dust_density=0.0, fungus_density=0.0,
+        jitter_amplitude=0.0,
+    )  # fmt: skip
     r = jnp.linspace(0.0, 12.0, 4001)
     h = np.asarray(height(p, r, jnp.zeros_like(r), 12.0))
     peaks = np.sum((h[1:-1] > h[:-2]) & (h[1:-1] > h[2:]))
     assert 60 <= peaks <= 80, peaks
+
+
+def test_defaults_are_a_clean_molded_asphere():
+    """A few nm of rings, sub-nm noise, ~1.4 specks (0.003 / mm^2 over 452 mm^2) and no
+    fungus on a 12 mm clear radius: the surface passes > 99.9% of the light."""
+    radius, p = 12.0, GrinderParams()
+    s = jnp.linspace(-radius, radius, 161)
+    x, y = jnp.meshgrid(s, s)
+    inside = np.asarray(x * x + y * y <= radius * radius)
+    evaluate = eqx.filter_jit(lambda p: p.evaluate(x, y, radius))  # eager: 3x slower
+    h, t = (np.asarray(v)[inside] for v in evaluate(p))
+    clear = t > 1 - 1e-9  # away from the dust bumps: rings and noise
+    assert 0.2 < np.std(h[clear]) < 2.0  # nm: rings of A = 2 nm (0.4 A at the centre)
+    assert np.max(np.abs(h)) < float(p.dust_height)
+    assert np.mean(t) > 0.999 and np.mean(t < 0.99) < 1e-3
+    # fungus is opt-in: the filament pool contributes nothing
+    _, t_bare = evaluate(GrinderParams(filaments=0))
+    np.testing.assert_allclose(t, np.asarray(t_bare)[inside], rtol=1e-14)
 
 
 def test_invalid_parameters():
@@ -274,7 +299,9 @@ def test_invalid_parameters():
 
 
 def test_suggested_resolution():
-    assert suggested_resolution(GrinderParams()) == 2048  # 4 nodes per ring sigma
+    # the defaults: 4 nodes per noise cell (1025) beat 4 per ring sigma (801)
+    assert suggested_resolution(GrinderParams()) == 1024
+    assert suggested_resolution(GrinderParams(ring_width=0.35)) == 2048  # 4 per ring sigma
     assert suggested_resolution(_small()) >= 4 * 12 * 2 / 0.35
     assert suggested_resolution(SinusoidalRing()) == 1025
 

@@ -1,5 +1,6 @@
-# With onion rings from the virtual grinder on every asphere (jaxbokeh.grinder defaults:
-# 80 rings of 2 nm, 0.8 of their spacing wide, jitter, 0.3 nm noise, dust and fungus), as molded aspheres show them.
+# With onion rings from the virtual grinder on every asphere (the jaxbokeh.grinder defaults,
+# a clean molded asphere, 80 rings of 2 nm, 0.8 of their spacing wide, jitter, 0.3 nm noise,
+# sparse dust at 0.003 per mm^2 and no fungus).
 # Sony FE 55 mm F1.8 ZA (US 2015/0092100 ex. 1): a point light at infinity, on axis;
 # the lens focused at 2 m, so the light is out of focus (the paper's Figures 8-11 layout).
 name: sony_fe55_on_axis_grinder

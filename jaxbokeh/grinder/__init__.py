@@ -1,6 +1,6 @@
 """The virtual grinder: onion-ring height maps, dust and fungus, normal maps (thesis Sec. 4).
 
-    field = GrinderParams(rings=80, ring_amplitude=20.0, ...)   # heights in nm
+    field = GrinderParams(rings=80, ring_amplitude=2.0, ...)    # heights in nm
     nmap = normal_map(field, radius=12.0, resolution=2048)       # lengths in mm
     dsx, dsy, t = perturb(nmap, x, y)                            # the tracer's hook
 

@@ -32,12 +32,19 @@ def _count(name, value, minimum):
 class GrinderParams(AbstractHeightField):
     """Parameters of the virtual grinder (dynamic leaves unless marked static).
 
+    The defaults (after the units in parentheses) are a clean molded asphere: rings of a
+    few nm, wide enough to overlap into a smooth onion-ring ripple, sub-nm polishing noise,
+    one or two dust specks per 25 mm element and no fungus (a defect to opt into with
+    `fungus_density`). Worn or dirty glass is a choice of parameters, e.g. ring_amplitude
+    20, ring_width 0.35, noise_level 2, dust_density 0.03, fungus_density 0.004.
+
     Rings (`_rings`):
       rings (static int, 80): number of grinding circles (the thesis draws 50 to 120).
-      ring_amplitude (nm, 20): peak height A of a ring.
+      ring_amplitude (nm, 2): peak height A of a ring.
       ring_profile ((k,), (0.4, 0.6)): radial amplitude profile P(u) = sum_k p_k u^k,
         u = r / R (default: rings grow from 0.4 A at the centre to A at the rim).
-      ring_width (0.35): Gaussian sigma of a ring, as a fraction of the mean spacing R / N.
+      ring_width (0.8): Gaussian sigma of a ring, as a fraction of the mean spacing R / N
+        (neighbouring rings overlap: the irregular spacing and amplitudes make the rings).
       spacing_irregularity (0.6): ring radii are displaced by U(-1/2, 1/2) x this x spacing.
       amplitude_irregularity (0.3): relative RMS ring-to-ring amplitude scatter.
       jitter_amplitude (mm, 0.06): RMS radial swing of a ring.
@@ -46,16 +53,18 @@ class GrinderParams(AbstractHeightField):
       jitter_spectrum ((M,), (1, 0.5, 0.3, 0.15)): relative weight of each harmonic.
       jitter_coherence (0.8): ring-to-ring correlation of the swing, in [0, 1].
     Noise (`_noise`):
-      noise_level (nm, 2): RMS of the polishing noise lattice.
+      noise_level (nm, 0.3): RMS of the polishing noise lattice.
       noise_cells (static int, 256): lattice cells across the diameter 2R.
     Dust (`_dust`):
-      dust_density (1/mm^2, 0.03), fungus_density (1/mm^2, 0.004): expected particles and
-        filaments per unit area (capped by the static pools dust_max = 64, filaments = 4).
+      dust_density (1/mm^2, 0.003), fungus_density (1/mm^2, 0): expected particles and
+        filaments per unit area (capped by the static pools dust_max = 64, filaments = 4;
+        0.003 puts 1.4 specks on a surface of clear radius 12 mm).
       dust_size (mm, 0.1): blob semi-axis (filaments: width 0.2x, segments ~3x this).
       dust_opacity (0.85): peak opacity of a particle, in [0, 1].
       dust_height (nm, 30): height bump of fully covered dust.
       filament_segments (static int, 6).
-      dust_image (None or (rows, cols) array): an extra transmission image over [-R, R]^2.
+      dust_image (None or (rows, cols) array): an extra transmission image in [0, 1]
+        (1 = clear) over [-R, R]^2, row 0 at y = +R (files: `jaxbokeh.io.load_dust_image`).
     key: the fixed PRNG key of every random draw (from `seed`, default 0): a non-float
     leaf, untouched by `eqx.filter_grad`.
 
@@ -90,19 +99,19 @@ class GrinderParams(AbstractHeightField):
         self,
         *,
         rings: int = 80,
-        ring_amplitude=20.0,
+        ring_amplitude=2.0,
         ring_profile=(0.4, 0.6),
-        ring_width=0.35,
+        ring_width=0.8,
         spacing_irregularity=0.6,
         amplitude_irregularity=0.3,
         jitter_amplitude=0.06,
         jitter_harmonics: tuple[int, ...] = (1, 2, 3, 5),
         jitter_spectrum=(1.0, 0.5, 0.3, 0.15),
         jitter_coherence=0.8,
-        noise_level=2.0,
+        noise_level=0.3,
         noise_cells: int = 256,
-        dust_density=0.03,
-        fungus_density=0.004,
+        dust_density=0.003,
+        fungus_density=0.0,
         dust_size=0.1,
         dust_opacity=0.85,
         dust_height=30.0,
