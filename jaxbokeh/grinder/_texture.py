@@ -177,7 +177,8 @@ def suggested_resolution(field: AbstractHeightField, nodes_per_sigma: float = 4.
 
     For `GrinderParams`: nodes_per_sigma nodes per ring sigma = ring_width R / N, i.e.
     n = ceil(2 N nodes_per_sigma / ring_width) + 1 (independent of R), and at least four
-    nodes per noise cell; 1024 for the defaults (the noise lattice; 2048 at ring_width 0.35). Other fields: 1025.
+    nodes per noise cell; 1024 for the defaults (set by the noise lattice; 2048 at
+    ring_width 0.35). Other fields: 1025.
     """
     rings, width = getattr(field, "rings", None), getattr(field, "ring_width", None)
     if rings is None or width is None:
