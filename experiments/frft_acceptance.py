@@ -47,8 +47,8 @@ def _rel(a, b) -> float:
 
 def _gauss_params(rng, count):
     c = np.exp(rng.uniform(np.log(0.35), np.log(2.5), count)) + 1j * rng.uniform(-0.8, 0.8, count)
-    return [(complex(ci), float(x0), float(nu)) for ci, x0, nu in
-            zip(c, rng.uniform(-1.2, 1.2, count), rng.uniform(-1.2, 1.2, count))]  # fmt: skip
+    x0, nu0 = rng.uniform(-1.2, 1.2, count), rng.uniform(-1.2, 1.2, count)
+    return [(complex(c[i]), float(x0[i]), float(nu0[i])) for i in range(count)]
 
 
 def draw_cases(n: int, seed: int) -> dict:
@@ -58,12 +58,12 @@ def draw_cases(n: int, seed: int) -> dict:
     sums = []
     for _ in range(4):
         w = rng.normal(size=3) + 1j * rng.normal(size=3)
-        sums.append(list(zip([complex(v) for v in w], _gauss_params(rng, 3))))
+        sums.append(list(zip([complex(v) for v in w], _gauss_params(rng, 3), strict=True)))
     mixes = []
     for _ in range(4):
         orders = sorted(int(k) for k in rng.choice(int(0.3 * n) + 1, 6, replace=False))
         w = rng.normal(size=6) + 1j * rng.normal(size=6)
-        mixes.append(list(zip(orders, [complex(v) for v in w])))
+        mixes.append(list(zip(orders, [complex(v) for v in w], strict=True)))
     two_d = [tuple(_gauss_params(rng, 2)) for _ in range(3)]
     return dict(gauss=gauss, gauss_sum=sums, hg_mix=mixes, gauss_2d=two_d)
 
@@ -76,8 +76,10 @@ def _signals(cases, n, alpha):
 
     x = centred_grid(n, jnp.float64)
     out = {}
-    out["gauss"] = (jnp.stack([cf.gaussian(x, *g) for g in cases["gauss"]]),
-                    jnp.stack([cf.gaussian_frft(x, alpha, *g) for g in cases["gauss"]]))  # fmt: skip
+    out["gauss"] = (
+        jnp.stack([cf.gaussian(x, *g) for g in cases["gauss"]]),
+        jnp.stack([cf.gaussian_frft(x, alpha, *g) for g in cases["gauss"]]),
+    )
     out["gauss_sum"] = (
         jnp.stack([sum(w * cf.gaussian(x, *g) for w, g in s) for s in cases["gauss_sum"]]),
         jnp.stack([sum(w * cf.gaussian_frft(x, alpha, *g) for w, g in s)
@@ -107,7 +109,7 @@ def check(sizes, alphas, seed) -> tuple[list[dict], list[dict]]:
                 errs = {}
                 for fam, (inp, exact) in fams.items():
                     got = frft(inp.astype(cdt), alpha)
-                    errs[fam] = max(_rel(g, e) for g, e in zip(got, exact))
+                    errs[fam] = max(_rel(g, e) for g, e in zip(got, exact, strict=True))
                 e2 = []
                 for gy, gx in cases["gauss_2d"]:
                     inp = cf.gaussian(x, *gy)[:, None] * cf.gaussian(x, *gx)[None, :]
@@ -139,11 +141,12 @@ def check(sizes, alphas, seed) -> tuple[list[dict], list[dict]]:
         mix = cases["gauss_sum"][0]
         g0 = sum(wt * cf.gaussian(x, *g) for wt, g in mix)
 
-        def loss(a):
+        def loss(a, w=w, g0=g0):
             return jnp.sum(w * jnp.abs(frft(g0, a)) ** 2)
 
-        def loss_exact(a):
-            return jnp.sum(w * jnp.abs(sum(wt * cf.gaussian_frft(x, a, *g) for wt, g in mix)) ** 2)
+        def loss_exact(a, w=w, x=x, mix=mix):
+            exact = sum(wt * cf.gaussian_frft(x, a, *g) for wt, g in mix)
+            return jnp.sum(w * jnp.abs(exact) ** 2)
 
         for alpha in alphas:
             h = 1e-5
@@ -155,7 +158,7 @@ def check(sizes, alphas, seed) -> tuple[list[dict], list[dict]]:
             extras.append(dict(n=n, dtype="complex128",
                                check=f"d/da vs central difference and closed form, a={alpha}",
                                value=err, ok=err <= 1e-6))  # fmt: skip
-        for e in extras[-(4 + len(alphas)):]:
+        for e in extras[-(4 + len(alphas)) :]:
             print(f"N={n:5d} {e['dtype']:10s} {e['check']:40s} {e['value']:.2e}"
                   f"  {'ok' if e['ok'] else 'FAIL'}")  # fmt: skip
         jax.clear_caches()
@@ -165,7 +168,8 @@ def check(sizes, alphas, seed) -> tuple[list[dict], list[dict]]:
 def write(rows, extras, meta, out: pathlib.Path):
     out.mkdir(parents=True, exist_ok=True)
     (out / "frft_acceptance.json").write_text(
-        json.dumps(dict(meta=meta, rows=rows, extras=extras), indent=1))
+        json.dumps(dict(meta=meta, rows=rows, extras=extras), indent=1)
+    )
     fams = list(rows[0]["errors"])
     lines = [
         "# jaxbokeh FrFT acceptance on held-out closed forms (experiments/frft_acceptance.py)",
@@ -200,7 +204,7 @@ def main(argv=None) -> int:
 
     jax.config.update("jax_enable_x64", True)  # float64 references and the complex128 path
     rows, extras = check(args.sizes, args.alphas, args.seed)
-    meta = dict(date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+    meta = dict(date=datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
                 jax=jax.__version__, device=str(jax.devices()[0]), seed=args.seed,
                 machine=platform.machine(), sizes=args.sizes, alphas=args.alphas)  # fmt: skip
     write(rows, extras, meta, args.out)
