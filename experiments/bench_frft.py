@@ -19,6 +19,8 @@ process, with its time and error; otherwise that row is skipped and the markdown
     python experiments/bench_frft.py [--sizes 512 1024] [--repeats 10] [--torch-max 1024]
                                      [--quick] [--out DIR]
 
+Each size runs in a fresh process (the state the dense and torch runs leave in the
+allocator slowed the next size's chirp by 1.6x); torch-frft shares the process of its size.
 On the 2-core CI CPU the full run (512, 1024, 2048, repeats 6, torch-frft at all sizes)
 takes about 5 minutes, 3 of them in torch-frft at 2048.
 """
@@ -189,6 +191,25 @@ def _ratio(rows, n):
     return f"N={n}: {t['median_ms'] / j['median_ms']:.1f}x"
 
 
+def _isolated(argv, sizes) -> list[dict]:
+    """Each size in a fresh process (same arguments otherwise). In one process the 1024^2
+    chirp timings after the 512^2 dense and torch runs were 1.6x slower (87-137 ms against
+    59-83 ms alone): that measured the allocator state those runs leave, not the FrFT."""
+    import subprocess
+    import sys
+    import tempfile
+
+    rows = []
+    base = list(sys.argv[1:] if argv is None else argv)
+    for n in sizes:
+        with tempfile.TemporaryDirectory() as tmp:
+            out = pathlib.Path(tmp) / "rows.json"
+            cmd = [sys.executable, __file__, *base, "--sizes", str(n), "--rows-to", str(out)]
+            subprocess.run(cmd, check=True)
+            rows += json.loads(out.read_text())
+    return rows
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--sizes", type=int, nargs="+", default=[512, 1024, 2048])
@@ -200,18 +221,28 @@ def main(argv=None):
     p.add_argument("--torch-max", type=int, default=4096, help="largest N for torch-frft")
     p.add_argument("--quick", action="store_true", help="64 and 128 only, 2 repeats")
     p.add_argument("--out", type=pathlib.Path, default=ROOT / "figures")
+    p.add_argument("--rows-to", type=pathlib.Path, default=None, help=argparse.SUPPRESS)
     args = p.parse_args(argv)
     if args.quick:
-        args.sizes, args.repeats = [64, 128], 2
+        args.repeats = 2
+        if args.rows_to is None:
+            args.sizes = [64, 128]
     import jax
 
     jax.config.update("jax_enable_x64", True)  # float64 references; the data path is complex64
     have_torch = not args.no_torch and _torch_frft() is not None
     res = dict(meta=_meta(args, have_torch), rows=[])
-    for n in args.sizes:
-        res["rows"] += bench_jax(n, args.alpha, args.methods, args.dense_max, args.repeats, print)
-        if have_torch and n <= args.torch_max:
-            res["rows"] += bench_torch(n, args.alpha, args.repeats, print)
+    if args.rows_to is not None or len(args.sizes) == 1:
+        for n in args.sizes:
+            res["rows"] += bench_jax(n, args.alpha, args.methods, args.dense_max, args.repeats,
+                                     print)  # fmt: skip
+            if have_torch and n <= args.torch_max:
+                res["rows"] += bench_torch(n, args.alpha, args.repeats, print)
+        if args.rows_to is not None:  # a child of the run below: rows only
+            args.rows_to.write_text(json.dumps(res["rows"]))
+            return res
+    else:
+        res["rows"] = _isolated(argv, args.sizes)
     res["meta"]["load_average_end"] = os.getloadavg()[0]
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "bench_frft.json").write_text(json.dumps(res, indent=1) + "\n")
