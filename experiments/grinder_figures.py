@@ -21,7 +21,7 @@ import pathlib
 import time
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
-# heavier than the clean GrinderParams defaults (2 nm blended rings, 0.3 nm noise, sparse
+# heavier than the clean GrinderParams defaults (2 nm blended rings, 0.1 nm noise, sparse
 # dust, no fungus), so that each stage of the sequence shows, as in the thesis's figure
 FIGURE_PARAMS = dict(ring_amplitude=20.0, ring_width=0.35, noise_level=2.0,
                      dust_density=0.03, fungus_density=0.004)  # fmt: skip

@@ -1,5 +1,5 @@
 # With onion rings from the virtual grinder on every asphere (the jaxbokeh.grinder defaults,
-# a clean molded asphere, 80 rings of 2 nm, 0.8 of their spacing wide, jitter, 0.3 nm noise,
+# a clean molded asphere, 80 rings of 2 nm, 0.8 of their spacing wide, jitter, 0.1 nm noise,
 # sparse dust at 0.003 per mm^2 and no fungus).
 # Canon RF 50 mm F1.2L (US 2019/0265441 ex. 2): a point light at infinity, on axis;
 # the lens focused at 2 m, so the light is out of focus (the paper's Figures 8-11 layout).
@@ -15,4 +15,4 @@ grinder:
   surfaces: aspheric
   resolution: 1024
   seed: 0
-  params: {rings: 80, ring_amplitude: 2.0, ring_width: 0.8, noise_level: 0.3}
+  params: {rings: 80, ring_amplitude: 2.0, ring_width: 0.8, noise_level: 0.1}

@@ -15,6 +15,6 @@ grinder:
   surfaces: aspheric
   resolution: 1024
   seed: 0
-  params: {rings: 80, ring_amplitude: 2.0, ring_width: 0.8, noise_level: 0.3,
+  params: {rings: 80, ring_amplitude: 2.0, ring_width: 0.8, noise_level: 0.1,
            dust_density: 0.0,              # no procedural dust, the image instead
            dust_image: dust/specks.png}    # relative to this file; 1 = clear

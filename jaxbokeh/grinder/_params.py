@@ -53,7 +53,10 @@ class GrinderParams(AbstractHeightField):
       jitter_spectrum ((M,), (1, 0.5, 0.3, 0.15)): relative weight of each harmonic.
       jitter_coherence (0.8): ring-to-ring correlation of the swing, in [0, 1].
     Noise (`_noise`):
-      noise_level (nm, 0.3): RMS of the polishing noise lattice.
+      noise_level (nm, 0.1): RMS of the polishing noise lattice. Its curvature, not its
+        height, shows in bokeh: at 0.3 nm it mottles a rendered texture (pixel std of
+        ground / plain 0.13 on the Canon RF 50) three times more than the 2 nm rings do
+        (0.04); at 0.1 nm the rings stay the visible pattern, as in photographs.
       noise_cells (static int, 256): lattice cells across the diameter 2R.
     Dust (`_dust`):
       dust_density (1/mm^2, 0.003), fungus_density (1/mm^2, 0): expected particles and
@@ -108,7 +111,7 @@ class GrinderParams(AbstractHeightField):
         jitter_harmonics: tuple[int, ...] = (1, 2, 3, 5),
         jitter_spectrum=(1.0, 0.5, 0.3, 0.15),
         jitter_coherence=0.8,
-        noise_level=0.3,
+        noise_level=0.1,
         noise_cells: int = 256,
         dust_density=0.003,
         fungus_density=0.0,
