@@ -18,6 +18,7 @@ process, with its time and error; otherwise that row is skipped and the markdown
 
     python experiments/bench_frft.py [--sizes 512 1024] [--repeats 10] [--torch-max 1024]
                                      [--quick] [--out DIR]
+    python experiments/bench_frft.py --block-sweep --sizes 512 1024 2048   # row blocks
 
 Each size runs in a fresh process (the state the dense and torch runs leave in the
 allocator slowed the next size's chirp by 1.6x); torch-frft shares the process of its size.
@@ -191,6 +192,28 @@ def _ratio(rows, n):
     return f"N={n}: {t['median_ms'] / j['median_ms']:.1f}x"
 
 
+def block_sweep(n, repeats, log) -> list[dict]:
+    """`frft` along the last axis of an n x n complex64 array at alpha 0.15 for several
+    values of `jaxbokeh.fourier._chirp.BLOCK_ELEMS` (n x n: the whole array at once)."""
+    import jax
+    import jax.numpy as jnp
+
+    from jaxbokeh.fourier import _chirp, frft
+
+    x = jnp.asarray(_problem(n, 0.15)[0])
+    default, rows = _chirp.BLOCK_ELEMS, []
+    try:
+        for elems in (n, 4096, 8192, 16384, 65536, n * n):
+            _chirp.BLOCK_ELEMS = elems
+            jax.clear_caches()  # `frft` is jitted: retrace with the new block size
+            t, _ = _timed(lambda: frft(x, 0.15), repeats, jax.block_until_ready)
+            rows.append(dict(n=n, block_elems=elems, **t))
+            log(f"{n:5d} block {elems:8d} samples  {t['median_ms']:8.2f} ms (one axis)")
+    finally:
+        _chirp.BLOCK_ELEMS = default
+    return rows
+
+
 def _isolated(argv, sizes) -> list[dict]:
     """Each size in a fresh process (same arguments otherwise). In one process the 1024^2
     chirp timings after the 512^2 dense and torch runs were 1.6x slower (87-137 ms against
@@ -221,6 +244,8 @@ def main(argv=None):
     p.add_argument("--torch-max", type=int, default=4096, help="largest N for torch-frft")
     p.add_argument("--quick", action="store_true", help="64 and 128 only, 2 repeats")
     p.add_argument("--out", type=pathlib.Path, default=ROOT / "figures")
+    p.add_argument("--block-sweep", action="store_true",
+                   help="only time one axis at several row-block sizes")  # fmt: skip
     p.add_argument("--rows-to", type=pathlib.Path, default=None, help=argparse.SUPPRESS)
     args = p.parse_args(argv)
     if args.quick:
@@ -231,6 +256,11 @@ def main(argv=None):
 
     jax.config.update("jax_enable_x64", True)  # float64 references; the data path is complex64
     have_torch = not args.no_torch and _torch_frft() is not None
+    if args.block_sweep:
+        sweep = [r for n in args.sizes for r in block_sweep(n, args.repeats, print)]
+        args.out.mkdir(parents=True, exist_ok=True)
+        (args.out / "bench_frft_blocks.json").write_text(json.dumps(sweep, indent=1) + "\n")
+        return sweep
     res = dict(meta=_meta(args, have_torch), rows=[])
     if args.rows_to is not None or len(args.sizes) == 1:
         for n in args.sizes:

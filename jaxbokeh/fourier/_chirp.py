@@ -141,20 +141,22 @@ def chirp_frft(x: Complex[Array, "... n"], alpha) -> Complex[Array, "... n"]:
     return _by_row_blocks(rows, x)
 
 
-def _by_row_blocks(fn, x: Array, block_elems: int = BLOCK_ELEMS) -> Array:
-    """fn over blocks of rows of x (a `lax.map`), each about `block_elems` samples.
+def _by_row_blocks(fn, x: Array, block_elems: int | None = None) -> Array:
+    """fn over blocks of rows of x (a `lax.map`), each about `block_elems` samples
+    (default: the module's `BLOCK_ELEMS`, read at trace time).
 
     The pipeline makes ~10 temporaries of twice the input's size. Row blocks that fit in
     cache, with buffers reused from one loop step to the next, run 2-3x faster on XLA:CPU
-    than the whole array at once (1024^2 complex64: 85 -> 26 ms per axis; 2048^2: 330 ->
-    170 ms), where page faults and memory traffic of fresh 16-64 MB buffers dominate the
-    FFTs. Measured block sizes 1-64 rows: 8192 samples was best at N = 512 and 1024.
+    than the whole array at once (1024^2 complex64: 88 -> 29 ms per axis; 2048^2: 381 ->
+    151-216 ms), where page faults and memory traffic of fresh 16-64 MB buffers dominate
+    the FFTs. `python experiments/bench_frft.py --block-sweep` (1 to 64 rows per block):
+    8192 samples was best at N = 1024, within noise of the best at 512 and 2048.
     """
     n = x.shape[-1]
     lead = x.shape[:-1]
     flat = x.reshape(-1, n)
     nrows = flat.shape[0]
-    per = max(1, block_elems // n)
+    per = max(1, (BLOCK_ELEMS if block_elems is None else block_elems) // n)
     if nrows <= per:
         return fn(flat).reshape(x.shape)
     nblocks = -(-nrows // per)
