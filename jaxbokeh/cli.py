@@ -474,11 +474,11 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
-    from jaxbokeh.io import PrescriptionError, RaysFileError
+    from jaxbokeh.io import InputError
 
     try:
         return args.func(args)
-    except (PrescriptionError, RaysFileError) as e:
+    except InputError as e:
         print(f"jaxbokeh: error: {e}", file=sys.stderr)
         return 1
 

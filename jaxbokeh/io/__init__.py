@@ -1,5 +1,6 @@
 """Reading prescriptions, lenses and rays from files; image files (OpenImageIO)."""
 
+from jaxbokeh.io._errors import InputError, OutputError, show_value
 from jaxbokeh.io._image import (
     ImageError,
     auto_exposure,
@@ -25,6 +26,9 @@ from jaxbokeh.io._prescription import (
 from jaxbokeh.io._zemax import ZemaxError, parse_zmx, read_zmx
 
 __all__ = [
+    "InputError",
+    "OutputError",
+    "show_value",
     "GlassWarning",
     "ImageError",
     "auto_exposure",

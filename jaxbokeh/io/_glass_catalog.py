@@ -36,6 +36,7 @@ import re
 import yaml
 
 from jaxbokeh.glass._dispersion import NUM_COEFFICIENTS, POWERS
+from jaxbokeh.io._errors import InputError
 
 __all__ = [
     "CatalogGlass",
@@ -50,7 +51,7 @@ VENDORS = ("SCHOTT", "OHARA", "HOYA", "HIKARI", "CDGM", "SUMITA")
 _PREFIX = re.compile(r"^[A-Z]{1,2}-")
 
 
-class GlassError(ValueError):
+class GlassError(InputError):
     """An unknown, ambiguous or unreadable glass name; lists the closest catalog names."""
 
 

@@ -15,6 +15,8 @@ import os
 
 import numpy as np
 
+from jaxbokeh.io._errors import InputError
+
 __all__ = [
     "ImageError",
     "auto_exposure",
@@ -32,7 +34,7 @@ _CHANNELS = {1: ("Y",), 3: ("R", "G", "B")}
 REC709_LUMA = (0.2126, 0.7152, 0.0722)  # linear-light luminance of Rec. 709 / sRGB primaries
 
 
-class ImageError(ValueError):
+class ImageError(InputError):
     """An image file that cannot be read or written; names the file and the reason."""
 
 

@@ -8,6 +8,7 @@ import zipfile
 import jax.numpy as jnp
 import numpy as np
 
+from jaxbokeh.io._errors import InputError
 from jaxbokeh.io._prescription import load_prescription
 from jaxbokeh.lens._build import lens_from_prescription
 from jaxbokeh.lens._system import LensSystem
@@ -15,7 +16,7 @@ from jaxbokeh.lens._system import LensSystem
 __all__ = ["load_lens", "load_rays", "RaysFileError"]
 
 
-class RaysFileError(ValueError):
+class RaysFileError(InputError):
     """A rays file that cannot be read; names the file, the key and the value."""
 
 

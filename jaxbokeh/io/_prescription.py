@@ -20,6 +20,8 @@ from typing import Any
 import numpy as np
 import yaml
 
+from jaxbokeh.io._errors import InputError
+
 __all__ = [
     "GlassWarning",
     "Prescription",
@@ -59,7 +61,7 @@ class GlassWarning(UserWarning):
     loaded with the stated n_d/V_d instead (`glass_source: auto`)."""
 
 
-class PrescriptionError(ValueError):
+class PrescriptionError(InputError):
     """A lens file or mapping that cannot be turned into a lens; lists every problem."""
 
     def __init__(self, source: str, problems: list[str]):

@@ -32,6 +32,8 @@ import pathlib
 
 import yaml
 
+from jaxbokeh.io._errors import InputError
+
 __all__ = ["RenderConfig", "RenderConfigError", "load_render_config", "RENDER_KEYS"]
 
 RENDER_KEYS = {
@@ -65,7 +67,7 @@ _GRINDER_PARAMS = {
 }  # fmt: skip
 
 
-class RenderConfigError(ValueError):
+class RenderConfigError(InputError):
     """A render config that cannot be used; names the file, the key and the value."""
 
 
