@@ -18,9 +18,9 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-import yaml
 
-from jaxbokeh.io._errors import InputError
+from jaxbokeh.io._errors import InputError, show_value
+from jaxbokeh.io._yaml import YamlError, read_yaml
 
 __all__ = [
     "GlassWarning",
@@ -54,6 +54,7 @@ _INFO_SURFACE_KEYS = {"id", "kind", "notes", "thickness_variable", "label", "com
 _MATERIAL_KEYS = {"nd", "vd", "glass", "fallback"}
 _INFO_MATERIAL_KEYS = {"nd_vd_origin", "catalog", "notes"}
 _MAX_POWER = 30
+MAX_MAGNITUDE = 1e18  # |number| in a data sheet: its square stays inside float32 (3.4e38)
 
 
 class GlassWarning(UserWarning):
@@ -119,8 +120,9 @@ class Prescription:
 
 
 def load_prescription(path: str | pathlib.Path) -> Prescription:
-    """Read and validate a lens data sheet: YAML (safe loader; duplicate keys are errors) or
-    a Zemax sequential `.zmx` file (`jaxbokeh.io._zemax`)."""
+    """Read and validate a lens data sheet: YAML (the bounded safe reader `jaxbokeh.io._yaml`:
+    size, depth and alias-expansion limits; duplicate keys are errors) or a Zemax sequential
+    `.zmx` file (`jaxbokeh.io._zemax`)."""
     path = pathlib.Path(path)
     source = str(path)
     if path.suffix.lower() == ".zmx":
@@ -128,23 +130,12 @@ def load_prescription(path: str | pathlib.Path) -> Prescription:
 
         return parse_prescription(parse_zmx(read_zmx(path), source), source=source)
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise PrescriptionError(source, [f"cannot read file: {e.strerror}"]) from None
-    except UnicodeDecodeError as e:
-        raise PrescriptionError(source, [f"not UTF-8 text (byte {e.start}): {e.reason}"]) from None
-    loader = yaml.SafeLoader(text)
+        doc = read_yaml(path, source)
+    except YamlError as e:
+        raise PrescriptionError(source, [e.problem]) from None
+    duplicates = list(doc.duplicates)
     try:
-        node = loader.get_single_node()
-        duplicates: list[str] = []
-        _find_duplicate_keys(loader, node, "", duplicates, set())
-        data = None if node is None else loader.construct_document(node)
-    except yaml.YAMLError as e:
-        raise PrescriptionError(source, [_yaml_problem(e)]) from None
-    finally:
-        loader.dispose()
-    try:
-        pres = parse_prescription(data, source=source)
+        pres = parse_prescription(doc.data, source=source)
     except PrescriptionError as e:
         if duplicates:
             raise PrescriptionError(source, duplicates + e.problems) from None
@@ -152,47 +143,6 @@ def load_prescription(path: str | pathlib.Path) -> Prescription:
     if duplicates:
         raise PrescriptionError(source, duplicates)
     return pres
-
-
-def _yaml_problem(e: yaml.YAMLError) -> str:
-    """One line: where the YAML reader stopped and why (its own text spans several lines)."""
-    if not isinstance(e, yaml.MarkedYAMLError) or e.problem_mark is None:
-        return f"not valid YAML: {' '.join(str(e).split())}"
-    m = e.problem_mark
-    text = f"not valid YAML at line {m.line + 1}, column {m.column + 1}: {e.problem}"
-    if e.context:
-        c = e.context_mark
-        where = f" started at line {c.line + 1}, column {c.column + 1}" if c is not None else ""
-        text += f" ({e.context}{where})"
-    return text
-
-
-def _find_duplicate_keys(loader, node, path: str, out: list[str], seen: set[int]) -> None:
-    """Report keys given twice in one mapping (YAML itself silently keeps the last one)."""
-    if node is None or id(node) in seen:
-        return
-    seen.add(id(node))
-    if isinstance(node, yaml.SequenceNode):
-        for i, item in enumerate(node.value):
-            _find_duplicate_keys(loader, item, f"{path}[{i}]", out, seen)
-    elif isinstance(node, yaml.MappingNode):
-        first: dict[Any, yaml.Node] = {}
-        for key_node, value_node in node.value:
-            if not isinstance(key_node, yaml.ScalarNode) or key_node.tag.endswith(":merge"):
-                continue
-            key = loader.construct_object(key_node)
-            where = f"{path}.{key}" if path else str(key)
-            try:
-                prev = first.setdefault(key, value_node)
-            except TypeError:  # unhashable keys are reported by the constructor
-                continue
-            if prev is not value_node:
-                show = lambda n: repr(n.value) if isinstance(n, yaml.ScalarNode) else "a collection"  # noqa: E731
-                out.append(
-                    f"{where}: duplicate key: {show(prev)} (line {prev.start_mark.line + 1}) and "
-                    f"{show(value_node)} (line {value_node.start_mark.line + 1}); give it once"
-                )
-            _find_duplicate_keys(loader, value_node, where, out, seen)
 
 
 def parse_prescription(data: Any, source: str = "<mapping>") -> Prescription:
@@ -269,7 +219,10 @@ def parse_prescription(data: Any, source: str = "<mapping>") -> Prescription:
 
 
 def _show(value: Any) -> str:
-    return f"{type(value).__name__} {value!r}" if value is not None else "nothing (null/missing)"
+    """A value in a message: its type and its repr, cut short (`show_value`)."""
+    if value is None:
+        return "nothing (null/missing)"
+    return f"{type(value).__name__} {show_value(value)}"
 
 
 def _number(
@@ -286,10 +239,20 @@ def _number(
     if isinstance(v, bool) or not isinstance(v, int | float):
         problems.append(f"{path}: expected a number, got {_show(v)}")
         return None
-    if not math.isfinite(v):
-        problems.append(f"{path}: expected a finite number, got {v!r}")
+    try:
+        x = float(v)
+    except OverflowError:  # an integer of hundreds of digits
+        x = math.inf
+    if not math.isfinite(x):
+        problems.append(f"{path}: expected a finite number, got {show_value(v)}")
         return None
-    return float(v)
+    if abs(x) > MAX_MAGNITUDE:
+        problems.append(
+            f"{path}: expected |value| <= {MAX_MAGNITUDE:.4g} (MAX_MAGNITUDE: beyond it float32 "
+            f"traces overflow), got {show_value(v)}"
+        )
+        return None
+    return x
 
 
 def _parse_surface(item: Any, path: str, problems: list[str]) -> SurfaceSpec | None:
@@ -461,15 +424,26 @@ def _parse_aspheric(a: Any, path: str, problems: list[str]) -> dict[int, float]:
         problems.append(f"{path}: expected a mapping {{power: coefficient}}, got {_show(a)}")
         return {}
     out: dict[int, float] = {}
+    keys: dict[int, Any] = {}  # power -> the key that gave it
     for key in a:
-        m = None if isinstance(key, bool) else re.fullmatch(r"[Aa]?(\d+)", str(key).strip())
+        text = str(key)
+        name = text if len(text) <= 40 else show_value(key, 40)
+        m = None if isinstance(key, bool) else re.fullmatch(r"[Aa]?(\d{1,3})", text.strip())
         power = int(m.group(1)) if m else -1
         if power < 1 or power > _MAX_POWER:
             problems.append(
-                f"{path}.{key}: power must be an integer in 1..{_MAX_POWER}, got {key!r}"
+                f"{path}.{name}: power must be an integer in 1..{_MAX_POWER}, "
+                f"got {show_value(key)}"
             )
             continue
-        v = _number(a, key, f"{path}.{key}", problems)
+        if power in keys:
+            problems.append(
+                f"{path}.{name}: power {power} given twice ({show_value(keys[power])} and "
+                f"{show_value(key)} name the same coefficient); give it once"
+            )
+            continue
+        keys[power] = key
+        v = _number(a, key, f"{path}.{name}", problems)
         if v is not None:
             out[power] = v
     return out
