@@ -4,11 +4,9 @@ Written against the public API of ray-optics 0.9.x (`rayoptics`, M. J. Hayford):
 `OpticalModel`, `SequentialModel.add_surface` (a lone number as the medium gives a
 constant-index `ConstantIndex`, 1.0 gives `Air`), the surface profiles `Spherical`,
 `Conic` and `EvenPolynomial`, `Circular` clear apertures, `compute_first_order` and
-`raytrace.trace_raw`. Nothing is copied from it. Install without its Qt/Jupyter extras
-(on top of numpy, scipy, pandas, matplotlib, requests, pyyaml, packaging):
-
-    pip install --no-deps rayoptics opticalglass json-tricks anytree transforms3d \
-        parsimonious regex
+`raytrace.trace_raw`. Nothing is copied from it. Installed by the README's test command
+without its Qt/Jupyter dependencies: `pip install --no-deps rayoptics opticalglass`, their
+pure-Python dependencies coming with the `test` extra (pyproject.toml).
 
 Conventions checked against its source and `test_rayoptics_asphere_convention`
 (tests/test_peer_validation.py):

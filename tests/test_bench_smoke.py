@@ -70,12 +70,9 @@ def test_solver_pareto_tiny(tmp_path):
         assert r["dz_all_max"] < 1e-5  # float32 false position reaches the hit
     assert result["surfaces"][0]["float32_check"]["max_vs_reference_tracer_mm"] < 1e-9
     assert [h["counts"] for h in result["histogram"]][0].keys() == {"1", "2", "never"}
-    import importlib.util
-
-    figures = importlib.util.find_spec("matplotlib") is not None  # the dev extra
-    names = ("p.json", "p.md") + (("p.png", "h.png") if figures else ())
+    names = ("p.json", "p.md", "p.png", "h.png")  # matplotlib is a dependency
     paths = [tmp_path / n for n in names]
-    pareto.write_outputs(result, *paths, *([None, None] if not figures else []))
+    pareto.write_outputs(result, *paths)
     assert json.loads(paths[0].read_text())["claim"][0]["iterations"] == 2
     assert "| false_position | float32 | 2 |" in paths[1].read_text()
     assert all(p.stat().st_size > 0 for p in paths)

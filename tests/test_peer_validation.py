@@ -1,10 +1,10 @@
 """jaxbokeh against independent tracers: ray-optics and Optiland (optional peers).
 
-Each test runs when its peer is installed and skips otherwise (neither is a dependency):
-
-    pip install optiland
-    pip install --no-deps rayoptics opticalglass json-tricks anytree transforms3d \
-        parsimonious regex          # + numpy scipy pandas matplotlib requests, if missing
+Both peers come with the `test` extra and the README's test command (Optiland with its
+dependencies; ray-optics and opticalglass with --no-deps, their pure-Python dependencies
+listed in the extra), so these tests run on every CI submission. Outside CI a missing
+peer skips its tests; under CI (`CI` set, as `.ci/run` runs) it is a failure, so the
+validation can never be skipped silently.
 
 For every shipped lens (configs/lenses/*.yaml), the SAME prescription with IDENTICAL
 constant indices (every medium non-dispersive at its nd: the jaxbokeh lens is built from
@@ -33,6 +33,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import os
 import pathlib
 import types
 
@@ -74,8 +75,18 @@ RAY_TOL = 1e-9  # mm (positions, optical paths) and direction cosines
 RIM_TOL = 1e-9  # mm: a ray kept by one tracer only must pass this close to a rim
 MIN_RAYS = 50  # rays kept by both tracers, per lens
 
-RAYOPTICS = "ray-optics is an optional peer: pip install --no-deps rayoptics (see docstring)"
-OPTILAND = "Optiland is an optional peer: pip install optiland"
+RAYOPTICS = "ray-optics is not installed (README test command: pip install --no-deps rayoptics)"
+OPTILAND = "Optiland is not installed (the `test` extra brings it)"
+
+
+def _peer(module: str, why: str):
+    """Import a peer; skip where it is missing, except under CI, where that fails."""
+    if os.environ.get("CI"):
+        try:
+            return __import__(module)
+        except ImportError as e:
+            pytest.fail(f"{why}: {e}")
+    return pytest.importorskip(module, reason=why)
 
 # geometry and nd: a SurfaceSpec with only these is non-dispersive (index nd everywhere)
 _KEEP = ("radius", "thickness", "nd", "semi_diameter", "conic", "aspheric", "stop", "label")
@@ -186,7 +197,7 @@ def _check_rays(name, peer, case, theirs):
 
 
 def _rayoptics():
-    pytest.importorskip("rayoptics", reason=RAYOPTICS)
+    _peer("rayoptics", RAYOPTICS)
     import rayoptics_peer
 
     return rayoptics_peer
@@ -259,7 +270,7 @@ def test_rayoptics_asphere_convention():
 
 
 def _optiland():
-    pytest.importorskip("optiland", reason=OPTILAND)
+    _peer("optiland", OPTILAND)
     import optiland_peer
 
     return optiland_peer

@@ -35,7 +35,7 @@ RAY_COLORS = ("tab:green", "tab:orange", "tab:purple", "tab:brown", "tab:olive",
 
 
 class MatplotlibMissing(ImportError):
-    """Drawing needs matplotlib, which is in the `dev` extra only."""
+    """Drawing needs matplotlib (a dependency: this says so if an install lacks it)."""
 
 
 def _figure_class():
@@ -43,8 +43,8 @@ def _figure_class():
         from matplotlib.figure import Figure
     except ImportError as e:
         raise MatplotlibMissing(
-            "drawing needs matplotlib, which is not installed: pip install -e '.[dev]' "
-            "(or pip install matplotlib)"
+            "drawing needs matplotlib, which is not installed: pip install matplotlib "
+            "(a dependency of jaxbokeh: reinstall with pip install -e .)"
         ) from e
     return Figure
 
