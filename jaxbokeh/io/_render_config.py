@@ -20,8 +20,12 @@
                                       # dust_image: an image file (relative to this file)
                                       # of dust transmission over [-R, R]^2 of each surface
 
-Later issues add top-level blocks (`grinder:`, `frft:`). Unknown keys are errors. Every
-error names the file, the key and the value.
+The file is read by the bounded safe YAML reader (`jaxbokeh.io._yaml`: size, depth and
+alias limits; duplicate keys are errors). Unknown keys are errors, and every value is
+checked against its range before anything is built: sizes that set memory (rays, sensor
+pixels, FrFT pad, grinder resolution and pools) against the limits below, stated in the
+message with the memory the value would take. Every error reads
+`file: key: value: why`, the value shortened (`show_value`).
 """
 
 from __future__ import annotations
@@ -30,11 +34,76 @@ import dataclasses
 import math
 import pathlib
 
-import yaml
+from jaxbokeh.io._errors import InputError, show_value
+from jaxbokeh.io._yaml import YamlError, read_yaml
 
-from jaxbokeh.io._errors import InputError
+__all__ = [
+    "RenderConfig",
+    "RenderConfigError",
+    "load_render_config",
+    "RENDER_KEYS",
+    "RENDER_LIMITS",
+    "GRINDER_LIMITS",
+]
 
-__all__ = ["RenderConfig", "RenderConfigError", "load_render_config", "RENDER_KEYS"]
+# sizes (they set memory and time)
+RAYS_MIN, RAYS_MAX = 8, 4096  # entrance grid side: RAYS_MAX^2 = 16.8 M rays
+SENSOR_PIXELS_MAX = 8192  # sensor side in pixels
+BLADES_MIN, BLADES_MAX = 3, 64  # polygon iris blades
+FRFT_PAD_MAX = 8  # FrFT zero padding factor
+FRFT_SIZE_MAX = 8192  # FrFT array side: sensor pixels x pad
+GRINDER_RESOLUTION_MIN, GRINDER_RESOLUTION_MAX = 16, 4096  # normal-map side per surface
+SOLVER_ITERATIONS_MAX = 64  # as in lens files
+# physical ranges
+WAVELENGTH_MIN_NM, WAVELENGTH_MAX_NM = 200.0, 3000.0  # where the glass formulas hold
+FIELD_MAX_DEG = 89.0  # |light.field_deg| < this
+ANGLE_MAX_DEG = 360.0  # |azimuth_deg|, |rotation_deg|
+DISTANCE_MAX_MM = 1e9  # finite object and light distances (1000 km; beyond: .inf)
+POSITION_MAX_MM = 1e6  # |light.position_mm| components
+DEFOCUS_MAX_MM = 1000.0  # |focus.defocus_mm|
+LENGTH_MAX_MM = 1000.0  # aperture radius and softness, sensor size and centre
+NAME_MAX_CHARS = 200  # `name`: a plain file stem
+
+RENDER_LIMITS = {
+    "rays": (RAYS_MIN, RAYS_MAX),
+    "sensor.pixels": (1, SENSOR_PIXELS_MAX),
+    "aperture.blades": (BLADES_MIN, BLADES_MAX),
+    "frft.pad": (1, FRFT_PAD_MAX),
+    "sensor.pixels x frft.pad": (1, FRFT_SIZE_MAX),
+    "grinder.resolution": (GRINDER_RESOLUTION_MIN, GRINDER_RESOLUTION_MAX),
+    "solver.iterations": (0, SOLVER_ITERATIONS_MAX),
+    "wavelength_nm": (WAVELENGTH_MIN_NM, WAVELENGTH_MAX_NM),
+    "light.field_deg": (-FIELD_MAX_DEG, FIELD_MAX_DEG),
+    "focus.defocus_mm": (-DEFOCUS_MAX_MM, DEFOCUS_MAX_MM),
+    "name": (1, NAME_MAX_CHARS),
+}
+
+# grinder.params: (low, high, kind, unit); kind: "int", "float", "floats" (a number or a
+# list), "ints" (a list); see jaxbokeh.grinder.GrinderParams for what each one means
+GRINDER_LIMITS = {
+    "rings": (1, 2000, "int", ""),
+    "ring_amplitude": (0.0, 1000.0, "float", "nm"),
+    "ring_profile": (-100.0, 100.0, "floats", ""),
+    "ring_width": (0.0, 100.0, "float", ""),  # a fraction of the ring spacing, > 0
+    "spacing_irregularity": (0.0, 10.0, "float", ""),
+    "amplitude_irregularity": (0.0, 10.0, "float", ""),
+    "jitter_amplitude": (0.0, 10.0, "float", "mm"),
+    "jitter_harmonics": (1, 64, "ints", ""),  # cycles per turn
+    "jitter_spectrum": (0.0, 1000.0, "floats", ""),
+    "jitter_coherence": (0.0, 1.0, "float", ""),
+    "noise_level": (0.0, 1000.0, "float", "nm"),
+    "noise_cells": (1, 4096, "int", ""),
+    "dust_density": (0.0, 10.0, "float", "1/mm^2"),
+    "fungus_density": (0.0, 10.0, "float", "1/mm^2"),
+    "dust_size": (0.0, 10.0, "float", "mm"),
+    "dust_opacity": (0.0, 1.0, "float", ""),
+    "dust_height": (0.0, 1000.0, "float", "nm"),
+    "dust_max": (0, 1024, "int", ""),
+    "filaments": (0, 64, "int", ""),
+    "filament_segments": (1, 64, "int", ""),
+}
+_LIST_MAX = 64  # entries of a list parameter (ring_profile, jitter_*, grinder.surfaces)
+_OPEN_BELOW = {"ring_width"}  # > low, not >= low
 
 RENDER_KEYS = {
     "name", "lens", "wavelength_nm", "focus", "light", "aperture", "sensor", "rays", "solver",
@@ -44,13 +113,7 @@ _SUB = {
     "focus": {"object_distance_mm", "defocus_mm", "method"},
     "light": {"field_deg", "distance_mm", "azimuth_deg", "position_mm"},
     "aperture": {
-        "shape",
-        "blades",
-        "rotation_deg",
-        "blade_curvature",
-        "radius_mm",
-        "softness_mm",
-        "file",
+        "shape", "blades", "rotation_deg", "blade_curvature", "radius_mm", "softness_mm", "file",
     },  # fmt: skip
     "sensor": {"pixels", "size_mm", "centre_mm"},
     "solver": {"method", "iterations"},
@@ -58,13 +121,8 @@ _SUB = {
     "frft": {"alpha", "pad"},
     "grinder": {"surfaces", "resolution", "seed", "params"},
 }
-_GRINDER_PARAMS = {
-    "rings", "ring_amplitude", "ring_profile", "ring_width", "spacing_irregularity",
-    "amplitude_irregularity", "jitter_amplitude", "jitter_harmonics", "jitter_spectrum",
-    "jitter_coherence", "noise_level", "noise_cells", "dust_density", "fungus_density",
-    "dust_size", "dust_opacity", "dust_height", "dust_max", "filaments", "filament_segments",
-    "dust_image",
-}  # fmt: skip
+_POLYGON_ONLY = ("blades", "rotation_deg", "blade_curvature")
+_GRINDER_PARAMS = set(GRINDER_LIMITS) | {"dust_image"}
 
 
 class RenderConfigError(InputError):
@@ -91,28 +149,67 @@ class RenderConfig:
 
 
 def _err(path, key, value, why):
-    return RenderConfigError(f"{path}: {key}: {value!r}: {why}")
+    return RenderConfigError(f"{path}: {key}: {show_value(value)}: {why}")
+
+
+def _fmt(x) -> str:
+    return str(x) if isinstance(x, int) else f"{x:g}"
+
+
+def _gb(nbytes: float) -> str:
+    return f"{nbytes / 1e9:.3g} GB"
 
 
 def _number(path, key, value, *, positive=False, allow_inf=False, integer=False):
+    """A finite number (or .inf where allowed); an integer where asked (not 2.5, not 2.0)."""
     if isinstance(value, str) and value.strip().lower() in ("inf", ".inf", "infinity"):
         value = math.inf
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if isinstance(value, bool) or not isinstance(value, int | float):
         raise _err(path, key, value, "expected a number")
-    if integer and (not float(value).is_integer() or isinstance(value, float)):
+    if integer and not isinstance(value, int):
         raise _err(path, key, value, "expected an integer")
-    if math.isnan(value) or (math.isinf(value) and not allow_inf):
+    try:
+        x = float(value)
+    except OverflowError:  # an integer of hundreds of digits
+        x = math.inf
+    if math.isnan(x) or (math.isinf(x) and not (allow_inf and x > 0)):
         raise _err(path, key, value, "expected a finite number")
-    if positive and value <= 0:
+    if positive and x <= 0:
         raise _err(path, key, value, "expected a positive number")
-    return int(value) if integer else float(value)
+    return value if integer else x
+
+
+def _within(path, key, value, lo, hi, *, integer=False, open_lo=False, open_hi=False,
+            unit="", limit=""):  # fmt: skip
+    """A number in [lo, hi] (open ends where asked); the range (and its constant) in the
+    message."""
+    x = _number(path, key, value, integer=integer)
+    if (x <= lo if open_lo else x < lo) or (x >= hi if open_hi else x > hi):
+        lo_s = f"{_fmt(lo)} {'<' if open_lo else '<='}"
+        hi_s = f"{'<' if open_hi else '<='} {_fmt(hi)}"
+        what = "an integer" if integer else "a number"
+        unit = f" {unit}" if unit else ""
+        limit = f" ({limit})" if limit else ""
+        raise _err(path, key, value, f"expected {what} {lo_s} {key} {hi_s}{unit}{limit}")
+    return x
+
+
+def _distance(path, key, value):
+    """A positive distance in mm, .inf for infinity, finite ones up to DISTANCE_MAX_MM."""
+    x = _number(path, key, value, positive=True, allow_inf=True)
+    if math.isfinite(x) and x > DISTANCE_MAX_MM:
+        raise _err(path, key, value, f"expected at most {DISTANCE_MAX_MM:g} mm "
+                                     f"(DISTANCE_MAX_MM) or .inf for infinity")  # fmt: skip
+    return x
 
 
 def _block(path, raw, key):
-    block = raw.get(key, {}) or {}
+    block = raw.get(key)
+    if block is None:
+        block = {}
     if not isinstance(block, dict):
         raise _err(path, key, block, "expected a mapping")
-    unknown = sorted(set(block) - _SUB[key])
+    unknown = sorted(set(block) - _SUB[key], key=str)
     if unknown:
         raise _err(path, f"{key}.{unknown[0]}", block[unknown[0]],
                    f"unknown key (known: {', '.join(sorted(_SUB[key]))})")  # fmt: skip
@@ -120,13 +217,37 @@ def _block(path, raw, key):
 
 
 def _resolve(path: pathlib.Path, key: str, value) -> pathlib.Path:
-    if not isinstance(value, str) or not value:
+    if not isinstance(value, str) or not value or "\0" in value:
         raise _err(path, key, value, "expected a file path")
     for base in (path.parent, pathlib.Path.cwd()):
         candidate = (base / value).resolve()
-        if candidate.exists():
+        if candidate.is_file():
             return candidate
+        if candidate.exists():
+            raise _err(path, key, value, f"not a file: {show_value(str(candidate))}")
     raise _err(path, key, value, "file not found (relative to the config, then the cwd)")
+
+
+def _name(path: pathlib.Path, raw) -> str:
+    """`name`: the stem of the output files, which must stay inside --out."""
+    value = raw.get("name", path.stem)
+    if isinstance(value, bool) or not isinstance(value, str | int):
+        raise _err(path, "name", value, "expected a file name (text)")
+    name = str(value)
+    why = None
+    if not name or name in (".", ".."):
+        why = "expected a non-empty file name"
+    elif len(name) > NAME_MAX_CHARS:
+        why = f"expected at most {NAME_MAX_CHARS} characters (NAME_MAX_CHARS), got {len(name)}"
+    elif any(c in name for c in "/\\") or ".." in name:
+        why = "expected a plain file stem (no '/', '\\' or '..': outputs stay in --out)"
+    elif any(ord(c) < 32 or ord(c) == 127 for c in name):
+        why = "expected a plain file stem (no control characters)"
+    elif pathlib.PureWindowsPath(name).drive:
+        why = "expected a plain file stem (no drive letter)"
+    if why:
+        raise _err(path, "name", value, why)
+    return name
 
 
 def _focus(path, raw):
@@ -135,41 +256,45 @@ def _focus(path, raw):
     if method not in ("paraxial", "rms"):
         raise _err(path, "focus.method", method, "expected 'paraxial' or 'rms'")
     return dict(
-        object_distance_mm=_number(
-            path,
-            "focus.object_distance_mm",
-            f.get("object_distance_mm", math.inf),
-            positive=True,
-            allow_inf=True,
-        ),  # fmt: skip
-        defocus_mm=_number(path, "focus.defocus_mm", f.get("defocus_mm", 0.0)),
+        object_distance_mm=_distance(
+            path, "focus.object_distance_mm", f.get("object_distance_mm", math.inf)
+        ),
+        defocus_mm=_within(path, "focus.defocus_mm", f.get("defocus_mm", 0.0),
+                           -DEFOCUS_MAX_MM, DEFOCUS_MAX_MM, open_lo=True, open_hi=True,
+                           unit="mm", limit="DEFOCUS_MAX_MM"),  # fmt: skip
         method=method,
     )
+
+
+def _point(path, key, value, n, bound, limit):
+    if not isinstance(value, list) or len(value) != n:
+        raise _err(path, key, value, f"expected [{', '.join('xyz'[:n])}] in mm")
+    return [
+        _within(path, f"{key}[{i}]", v, -bound, bound, unit="mm", limit=limit)
+        for i, v in enumerate(value)
+    ]
 
 
 def _light(path, raw):
     li = _block(path, raw, "light")
     if "position_mm" in li:
-        pos = li["position_mm"]
-        if not isinstance(pos, list) or len(pos) != 3:
-            raise _err(path, "light.position_mm", pos, "expected [x, y, z] in mm")
-        pos = [_number(path, "light.position_mm", v) for v in pos]
+        other = sorted(set(li) - {"position_mm"})
+        if other:
+            raise _err(path, f"light.{other[0]}", li[other[0]],
+                       "not used with light.position_mm (give one or the other)")  # fmt: skip
+        pos = _point(path, "light.position_mm", li["position_mm"], 3, POSITION_MAX_MM,
+                     "POSITION_MAX_MM")  # fmt: skip
         if pos[2] >= 0:
             raise _err(path, "light.position_mm", pos, "the light must be in front (z < 0)")
         return dict(position_mm=pos)
-    field = _number(path, "light.field_deg", li.get("field_deg", 0.0))
-    if not -89.0 < field < 89.0:
-        raise _err(path, "light.field_deg", field, "expected -89 < field < 89 degrees")
+    field = _within(path, "light.field_deg", li.get("field_deg", 0.0), -FIELD_MAX_DEG,
+                    FIELD_MAX_DEG, open_lo=True, open_hi=True, unit="degrees",
+                    limit="FIELD_MAX_DEG")  # fmt: skip
     return dict(
         field_deg=field,
-        distance_mm=_number(
-            path,
-            "light.distance_mm",
-            li.get("distance_mm", math.inf),
-            positive=True,
-            allow_inf=True,
-        ),  # fmt: skip
-        azimuth_deg=_number(path, "light.azimuth_deg", li.get("azimuth_deg", 90.0)),
+        distance_mm=_distance(path, "light.distance_mm", li.get("distance_mm", math.inf)),
+        azimuth_deg=_within(path, "light.azimuth_deg", li.get("azimuth_deg", 90.0),
+                            -ANGLE_MAX_DEG, ANGLE_MAX_DEG, unit="degrees"),  # fmt: skip
     )
 
 
@@ -179,37 +304,60 @@ def _aperture(path, raw):
     if shape not in ("circle", "polygon", "texture"):
         raise _err(path, "aperture.shape", shape, "expected circle, polygon or texture")
     out = dict(shape=shape)
+    for key in _POLYGON_ONLY:
+        if key in a and shape != "polygon":
+            raise _err(path, f"aperture.{key}", a[key], f"only used with shape: polygon "
+                                                        f"(shape is {shape})")  # fmt: skip
+    if "file" in a and shape != "texture":
+        raise _err(path, "aperture.file", a["file"], f"only used with shape: texture "
+                                                     f"(shape is {shape})")  # fmt: skip
     if a.get("radius_mm") is not None:
-        out["radius_mm"] = _number(path, "aperture.radius_mm", a["radius_mm"], positive=True)
-    out["softness_mm"] = _number(path, "aperture.softness_mm", a.get("softness_mm", 0.0))
+        out["radius_mm"] = _within(path, "aperture.radius_mm", a["radius_mm"], 0.0,
+                                   LENGTH_MAX_MM, open_lo=True, unit="mm",
+                                   limit="LENGTH_MAX_MM")  # fmt: skip
+    out["softness_mm"] = _within(path, "aperture.softness_mm", a.get("softness_mm", 0.0), 0.0,
+                                 LENGTH_MAX_MM, unit="mm", limit="LENGTH_MAX_MM")  # fmt: skip
     if shape == "polygon":
-        blades = _number(path, "aperture.blades", a.get("blades", 6), integer=True)
-        if blades < 3:
-            raise _err(path, "aperture.blades", blades, "expected at least 3 blades")
-        curv = _number(path, "aperture.blade_curvature", a.get("blade_curvature", 0.0))
-        if not 0.0 <= curv <= 1.0:
-            raise _err(path, "aperture.blade_curvature", curv, "expected 0 <= curvature <= 1")
-        rot = _number(path, "aperture.rotation_deg", a.get("rotation_deg", 0.0))
+        blades = _within(path, "aperture.blades", a.get("blades", 6), BLADES_MIN, BLADES_MAX,
+                         integer=True, limit="BLADES_MIN, BLADES_MAX")  # fmt: skip
+        curv = _within(path, "aperture.blade_curvature", a.get("blade_curvature", 0.0), 0.0, 1.0)
+        rot = _within(path, "aperture.rotation_deg", a.get("rotation_deg", 0.0),
+                      -ANGLE_MAX_DEG, ANGLE_MAX_DEG, unit="degrees")  # fmt: skip
         out |= dict(blades=blades, blade_curvature=curv, rotation_deg=rot)
     if shape == "texture":
         out["file"] = _resolve(path, "aperture.file", a.get("file"))
     return out
 
 
+def _rays(path, raw, override):
+    key = "rays" if override is None else "rays (--rays)"
+    n = _number(path, key, raw.get("rays", 512) if override is None else override,
+                integer=True)  # fmt: skip
+    if not RAYS_MIN <= n <= RAYS_MAX:
+        grid = 7 * 4 * float(n) ** 2  # origins, directions and weights in float32
+        raise _err(path, key, n, f"expected an integer {RAYS_MIN} <= rays <= {RAYS_MAX} per "
+                                 f"side (RAYS_MIN, RAYS_MAX): {n}^2 = {float(n) ** 2:.3g} rays "
+                                 f"take {_gb(grid)} for the entrance grid alone in float32 "
+                                 f"({_gb(7 * 4 * RAYS_MAX**2)} at the limit)")  # fmt: skip
+    return n
+
+
 def _sensor(path, raw):
     s = _block(path, raw, "sensor")
-    out = dict(pixels=_number(path, "sensor.pixels", s.get("pixels", 512), integer=True,
-                              positive=True))  # fmt: skip
+    pixels = _number(path, "sensor.pixels", s.get("pixels", 512), integer=True)
+    if not 1 <= pixels <= SENSOR_PIXELS_MAX:
+        raise _err(path, "sensor.pixels", pixels,
+                   f"expected an integer 1 <= sensor.pixels <= {SENSOR_PIXELS_MAX} "
+                   f"(SENSOR_PIXELS_MAX): a float32 image of {pixels}^2 pixels takes "
+                   f"{_gb(4 * float(pixels) ** 2)}")  # fmt: skip
     size = s.get("size_mm")
-    out["size_mm"] = None if size is None else _number(path, "sensor.size_mm", size,
-                                                       positive=True)  # fmt: skip
+    if size is not None:
+        size = _within(path, "sensor.size_mm", size, 0.0, LENGTH_MAX_MM, open_lo=True,
+                       unit="mm", limit="LENGTH_MAX_MM")  # fmt: skip
     centre = s.get("centre_mm")
     if centre is not None:
-        if not isinstance(centre, list) or len(centre) != 2:
-            raise _err(path, "sensor.centre_mm", centre, "expected [x, y] in mm or null")
-        centre = [_number(path, "sensor.centre_mm", v) for v in centre]
-    out["centre_mm"] = centre
-    return out
+        centre = _point(path, "sensor.centre_mm", centre, 2, LENGTH_MAX_MM, "LENGTH_MAX_MM")
+    return dict(pixels=pixels, size_mm=size, centre_mm=centre)
 
 
 def _solver(path, raw):
@@ -219,25 +367,42 @@ def _solver(path, raw):
     from jaxbokeh.solvers import SOLVERS
 
     method = s.get("method", "false_position")
-    if method not in SOLVERS:
+    if not isinstance(method, str) or method not in SOLVERS:
         raise _err(path, "solver.method", method, f"expected one of {', '.join(SOLVERS)}")
-    its = _number(path, "solver.iterations", s.get("iterations", 2), integer=True)
-    if its < 0:
-        raise _err(path, "solver.iterations", its, "expected >= 0")
+    its = _within(path, "solver.iterations", s.get("iterations", 2), 0,
+                  SOLVER_ITERATIONS_MAX, integer=True, limit="SOLVER_ITERATIONS_MAX")  # fmt: skip
     return dict(method=method, iterations=its)
 
 
-def _frft(path, raw):
+def _frft(path, raw, pixels):
     if raw.get("frft") is None:
         return None
     b = _block(path, raw, "frft")
     alpha = b.get("alpha", "auto")
     if alpha != "auto":
-        alpha = _number(path, "frft.alpha", alpha)
-        if not -2.0 < alpha < 2.0:
-            raise _err(path, "frft.alpha", alpha, "expected -2 < alpha < 2 or 'auto'")
-    pad = _number(path, "frft.pad", b.get("pad", 2), integer=True, positive=True)
+        alpha = _within(path, "frft.alpha", alpha, -2.0, 2.0, open_lo=True, open_hi=True,
+                        limit="or 'auto'")  # fmt: skip
+    pad = _within(path, "frft.pad", b.get("pad", 2), 1, FRFT_PAD_MAX, integer=True,
+                  limit="FRFT_PAD_MAX")  # fmt: skip
+    if pixels * pad > FRFT_SIZE_MAX:
+        raise _err(path, "frft.pad", pad,
+                   f"sensor.pixels {pixels} x pad {pad} = {pixels * pad} exceeds the FrFT "
+                   f"array side {FRFT_SIZE_MAX} (FRFT_SIZE_MAX; complex64 "
+                   f"{_gb(8 * float(pixels * pad) ** 2)} per array)")  # fmt: skip
     return dict(alpha=alpha, pad=pad)
+
+
+def _grinder_param(path, key, value):
+    lo, hi, kind, unit = GRINDER_LIMITS[key]
+    where = f"grinder.params.{key}"
+    kw = dict(integer=kind in ("int", "ints"), open_lo=key in _OPEN_BELOW, unit=unit)
+    if kind in ("floats", "ints"):
+        if kind == "floats" and not isinstance(value, list):
+            return _within(path, where, value, lo, hi, **kw)
+        if not isinstance(value, list) or not 1 <= len(value) <= _LIST_MAX:
+            raise _err(path, where, value, f"expected a list of 1 to {_LIST_MAX} numbers")
+        return [_within(path, f"{where}[{i}]", v, lo, hi, **kw) for i, v in enumerate(value)]
+    return _within(path, where, value, lo, hi, **kw)
 
 
 def _grinder(path, raw):
@@ -246,15 +411,19 @@ def _grinder(path, raw):
     b = _block(path, raw, "grinder")
     surfaces = b.get("surfaces", "aspheric")
     if surfaces != "aspheric":
-        if not isinstance(surfaces, list) or not surfaces:
-            raise _err(path, "grinder.surfaces", surfaces, "expected 'aspheric' or a list")
-        surfaces = [_number(path, "grinder.surfaces", v, integer=True) for v in surfaces]
+        if not isinstance(surfaces, list) or not 1 <= len(surfaces) <= _LIST_MAX:
+            why = f"expected 'aspheric' or a list of 1 to {_LIST_MAX} surface indices"
+            raise _err(path, "grinder.surfaces", surfaces, why)
+        surfaces = [_within(path, f"grinder.surfaces[{i}]", v, 0, 10_000, integer=True)
+                    for i, v in enumerate(surfaces)]  # fmt: skip
     res = b.get("resolution", 1024)
     if res is not None:
-        res = _number(path, "grinder.resolution", res, integer=True, positive=True)
-        if res < 16:
-            raise _err(path, "grinder.resolution", res, "expected >= 16 (or null: analytic)")
-    params = b.get("params", {}) or {}
+        res = _within(path, "grinder.resolution", res, GRINDER_RESOLUTION_MIN,
+                      GRINDER_RESOLUTION_MAX, integer=True,
+                      limit="GRINDER_RESOLUTION_MIN, GRINDER_RESOLUTION_MAX; null: "
+                      "analytic")  # fmt: skip
+    params = b.get("params")
+    params = {} if params is None else params
     if not isinstance(params, dict):
         raise _err(path, "grinder.params", params, "expected a mapping")
     params = dict(params)
@@ -266,58 +435,65 @@ def _grinder(path, raw):
             if value is not None:
                 params[key] = str(_resolve(path, "grinder.params.dust_image", value))
             continue
-        values = value if isinstance(value, list) else [value]
-        for v in values:
-            _number(path, f"grinder.params.{key}", v)
-    seed = _number(path, "grinder.seed", b.get("seed", 0), integer=True)
+        params[key] = _grinder_param(path, key, value)
+    harmonics = params.get("jitter_harmonics", [1, 2, 3, 5])
+    spectrum = params.get("jitter_spectrum")
+    weights = spectrum if isinstance(spectrum, list) else [spectrum]
+    if spectrum is not None and len(weights) != len(harmonics):
+        raise _err(path, "grinder.params.jitter_spectrum", spectrum,
+                   f"expected one weight per jitter harmonic {harmonics}")  # fmt: skip
+    seed = _within(path, "grinder.seed", b.get("seed", 0), 0, 2**32 - 1, integer=True)
     return dict(surfaces=surfaces, resolution=res, seed=seed, params=params)
 
 
-def load_render_config(path: str | pathlib.Path, rays: int | None = None) -> RenderConfig:
-    """Read and check a render config; `rays` overrides its `rays`."""
-    path = pathlib.Path(path)
+def _png(path, raw):
+    png = _block(path, raw, "png")
+    exposure = png.get("exposure")
+    if exposure is not None:
+        exposure = _number(path, "png.exposure", exposure, positive=True)
+    percentile = _within(path, "png.percentile", png.get("percentile", 99.9), 0.0, 100.0,
+                         open_lo=True)  # fmt: skip
+    return dict(exposure=exposure, percentile=percentile)
+
+
+def _read(path: pathlib.Path) -> dict:
     try:
-        with open(path, encoding="utf-8") as f:
-            raw = yaml.safe_load(f)
-    except OSError as e:
-        raise RenderConfigError(f"{path}: cannot read: {e.strerror}") from None
-    except yaml.YAMLError as e:
-        raise RenderConfigError(f"{path}: not valid YAML: {e}") from None
+        doc = read_yaml(path)
+    except YamlError as e:
+        raise RenderConfigError(str(e)) from None
+    if doc.duplicates:
+        raise RenderConfigError(f"{path}: {doc.duplicates[0]}")
+    raw = doc.data
     if not isinstance(raw, dict):
         raise _err(path, "(top level)", raw, "expected a mapping")
-    unknown = sorted(set(raw) - RENDER_KEYS)
+    unknown = sorted(set(raw) - RENDER_KEYS, key=str)
     if unknown:
         raise _err(path, unknown[0], raw[unknown[0]],
                    f"unknown key (known: {', '.join(sorted(RENDER_KEYS))})")  # fmt: skip
     if "lens" not in raw:
         raise _err(path, "lens", None, "missing: the lens file to render")
-    n = raw.get("rays", 512) if rays is None else rays
-    n = _number(path, "rays", n, integer=True, positive=True)
-    if n < 8:
-        raise _err(path, "rays", n, "expected at least 8 rays per side")
-    png = _block(path, raw, "png")
-    exposure = png.get("exposure")
+    return raw
+
+
+def load_render_config(path: str | pathlib.Path, rays: int | None = None) -> RenderConfig:
+    """Read and check a render config; `rays` (the CLI's --rays) overrides its `rays`."""
+    path = pathlib.Path(path)
+    raw = _read(path)
+    sensor = _sensor(path, raw)
     return RenderConfig(
         path=path,
-        name=str(raw.get("name", path.stem)),
+        name=_name(path, raw),
         lens=_resolve(path, "lens", raw["lens"]),
-        wavelength_nm=_number(
-            path, "wavelength_nm", raw.get("wavelength_nm", 587.5618), positive=True
-        ),  # fmt: skip
+        wavelength_nm=_within(path, "wavelength_nm", raw.get("wavelength_nm", 587.5618),
+                              WAVELENGTH_MIN_NM, WAVELENGTH_MAX_NM, unit="nm",
+                              limit="WAVELENGTH_MIN_NM, WAVELENGTH_MAX_NM"),  # fmt: skip
         focus=_focus(path, raw),
         light=_light(path, raw),
         aperture=_aperture(path, raw),
-        sensor=_sensor(path, raw),
-        rays=n,
+        sensor=sensor,
+        rays=_rays(path, raw, rays),
         solver=_solver(path, raw),
-        frft=_frft(path, raw),
+        frft=_frft(path, raw, sensor["pixels"]),
         grinder=_grinder(path, raw),
-        png=dict(
-            exposure=None
-            if exposure is None
-            else _number(path, "png.exposure", exposure, positive=True),  # fmt: skip
-            percentile=_number(
-                path, "png.percentile", png.get("percentile", 99.9), positive=True
-            ),  # fmt: skip
-        ),
+        png=_png(path, raw),
     )

@@ -124,7 +124,8 @@ def setup_render(cfg: RenderConfig, dtype=jnp.float32) -> RenderSetup:
     f = cfg.focus
     lens = focus(lens, f["object_distance_mm"], method=f["method"], defocus=f["defocus_mm"],
                  wavelength_nm=cfg.wavelength_nm)  # fmt: skip
-    solver = None if cfg.solver is None else make_solver(**cfg.solver)
+    sv = cfg.solver  # {method, iterations}: make_solver(name, iterations)
+    solver = None if sv is None else make_solver(sv["method"], sv["iterations"])
     light, aperture = _light(cfg), _aperture(cfg, lens)
     probe = aim_window(lens, light, aperture=aperture, wavelength_nm=cfg.wavelength_nm,
                        solver=solver)  # fmt: skip
