@@ -1,0 +1,14 @@
+name: singlet
+surfaces:
+- id: stop
+  radius: null
+  thickness: 2.0
+  material: null
+  semi_diameter: 5.0
+  stop: true
+- 7
+- id: '2'
+  radius: -50.0
+  thickness: 47.5362
+  material: null
+  semi_diameter: 10.0

@@ -1,0 +1,15 @@
+lens: ../good/singlet.yaml
+wavelength_nm: 587.5618
+focus:
+  object_distance_mm: 2000.0
+aperture:
+  shape: circle
+sensor:
+  pixels: 16
+rays: 8
+grinder:
+  surfaces:
+  - 1
+  resolution: null
+  params:
+    ringz: 80

@@ -1,0 +1,2 @@
+- lens
+- rays
