@@ -1,0 +1,265 @@
+"""Render configs: every value is checked against its range before anything is built (each
+error is one line, `file: key: value: why`, with the limit and the shortened value), the
+YAML is read with the bounded reader, and the documented `solver:` block renders."""
+
+from __future__ import annotations
+
+import pathlib
+
+import numpy as np
+import pytest
+
+from jaxbokeh.io import _render_config as rc
+from jaxbokeh.io._render_config import RenderConfigError, load_render_config
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+RF50 = ROOT / "configs" / "lenses" / "canon_rf50_f1.2L_US20190265441_ex2.yaml"
+COMPACT = ROOT / "configs" / "lenses" / "us8427765_ex1_compact_f2.1.yaml"
+
+
+def _write(tmp_path, text, name="r.yaml"):
+    p = tmp_path / name
+    p.write_bytes(text if isinstance(text, bytes) else text.encode())
+    return p
+
+
+def _error(path, **kw) -> str:
+    with pytest.raises(RenderConfigError) as e:
+        load_render_config(path, **kw)
+    msg = str(e.value)
+    assert "\n" not in msg and len(msg) < 700, msg
+    assert msg.startswith(f"{path}: "), msg
+    return msg
+
+
+# (extra YAML after `lens:`, key, shown value, a fragment of why)
+BAD = [
+    ("rays: 100000", "rays", "100000", "RAYS_MAX"),
+    ("rays: 4", "rays", "4", "8 <= rays <= 4096"),
+    ("rays: 64.0", "rays", "64.0", "expected an integer"),
+    ("rays: true", "rays", "True", "expected a number"),
+    ("sensor: {pixels: 100000}", "sensor.pixels", "100000", "SENSOR_PIXELS_MAX"),
+    ("sensor: {pixels: 0}", "sensor.pixels", "0", "1 <= sensor.pixels <= 8192"),
+    ("sensor: {size_mm: 0}", "sensor.size_mm", "0", "0 < sensor.size_mm"),
+    ("sensor: {centre_mm: [.inf, 0]}", "sensor.centre_mm[0]", "inf", "finite"),
+    ("sensor: {centre_mm: [1, 2, 3]}", "sensor.centre_mm", "[1, 2, 3]", "[x, y]"),
+    ("aperture: {shape: polygon, blades: 1000000}", "aperture.blades", "1000000", "<= 64"),
+    ("aperture: {shape: polygon, blades: 2}", "aperture.blades", "2", "3 <= aperture.blades"),
+    ("aperture: {shape: polygon, blades: 6.5}", "aperture.blades", "6.5", "an integer"),
+    ("aperture: {shape: polygon, blade_curvature: 1.5}", "aperture.blade_curvature", "1.5", "<= 1"),
+    (
+        "aperture: {shape: polygon, rotation_deg: 1e9}",
+        "aperture.rotation_deg",
+        "1000000000.0",
+        "<= 360",
+    ),
+    ("aperture: {shape: circle, blades: 6}", "aperture.blades", "6", "only used with shape"),
+    ("aperture: {softness_mm: -1}", "aperture.softness_mm", "-1", "0 <= aperture.softness_mm"),
+    ("aperture: {radius_mm: 0}", "aperture.radius_mm", "0", "0 < aperture.radius_mm"),
+    ("aperture: {radius_mm: .nan}", "aperture.radius_mm", "nan", "finite"),
+    ("aperture: {radius_mm: .inf}", "aperture.radius_mm", "inf", "finite"),
+    ("aperture: {shape: star}", "aperture.shape", "'star'", "circle, polygon or texture"),
+    ("aperture: 0", "aperture", "0", "expected a mapping"),
+    ("frft: {pad: 1000}", "frft.pad", "1000", "FRFT_PAD_MAX"),
+    ("frft: {pad: 0}", "frft.pad", "0", "1 <= frft.pad"),
+    ("sensor: {pixels: 4096}\nfrft: {pad: 4}", "frft.pad", "4", "FRFT_SIZE_MAX"),
+    ("frft: {alpha: 2.5}", "frft.alpha", "2.5", "-2 < frft.alpha < 2"),
+    ("grinder: {resolution: 100000}", "grinder.resolution", "100000", "GRINDER_RESOLUTION_MAX"),
+    ("grinder: {resolution: 8}", "grinder.resolution", "8", "16 <= grinder.resolution"),
+    ("grinder: {seed: -1}", "grinder.seed", "-1", "0 <= grinder.seed"),
+    ("grinder: {surfaces: [-1]}", "grinder.surfaces[0]", "-1", "0 <= grinder.surfaces[0]"),
+    ("grinder: {surfaces: all}", "grinder.surfaces", "'all'", "'aspheric' or a list"),
+    ("grinder: {params: {rings: 1000000000}}", "grinder.params.rings", "1000000000", "<= 2000"),
+    ("grinder: {params: {rings: 2.5}}", "grinder.params.rings", "2.5", "an integer"),
+    ("grinder: {params: {rings: 0}}", "grinder.params.rings", "0", "1 <= grinder.params.rings"),
+    (
+        "grinder: {params: {ring_amplitude: -1e9}}",
+        "grinder.params.ring_amplitude",
+        "-1000000000.0",
+        "0 <= grinder.params.ring_amplitude <= 1000 nm",
+    ),
+    (
+        "grinder: {params: {noise_level: -1}}",
+        "grinder.params.noise_level",
+        "-1",
+        "0 <= grinder.params.noise_level",
+    ),
+    ("grinder: {params: {dust_height: 5000}}", "grinder.params.dust_height", "5000", "<= 1000 nm"),
+    ("grinder: {params: {dust_density: -1}}", "grinder.params.dust_density", "-1", "1/mm^2"),
+    ("grinder: {params: {dust_density: 100}}", "grinder.params.dust_density", "100", "<= 10"),
+    ("grinder: {params: {fungus_density: -1}}", "grinder.params.fungus_density", "-1", "0 <="),
+    ("grinder: {params: {dust_opacity: 5}}", "grinder.params.dust_opacity", "5", "<= 1"),
+    ("grinder: {params: {dust_size: -1}}", "grinder.params.dust_size", "-1", "<= 10 mm"),
+    (
+        "grinder: {params: {jitter_coherence: 1.5}}",
+        "grinder.params.jitter_coherence",
+        "1.5",
+        "<= 1",
+    ),
+    (
+        "grinder: {params: {ring_width: 0}}",
+        "grinder.params.ring_width",
+        "0",
+        "0 < grinder.params.ring_width",
+    ),
+    (
+        "grinder: {params: {ring_profile: [1, .nan]}}",
+        "grinder.params.ring_profile[1]",
+        "nan",
+        "finite",
+    ),
+    (
+        "grinder: {params: {jitter_harmonics: [1, 2.5]}}",
+        "grinder.params.jitter_harmonics[1]",
+        "2.5",
+        "an integer",
+    ),
+    ("grinder: {params: {jitter_harmonics: 3}}", "grinder.params.jitter_harmonics", "3", "a list"),
+    (
+        "grinder: {params: {jitter_spectrum: [1, 0.5]}}",
+        "grinder.params.jitter_spectrum",
+        "[1.0, 0.5]",
+        "one weight per jitter harmonic",
+    ),
+    ("grinder: {params: {dust_max: 100000}}", "grinder.params.dust_max", "100000", "<= 1024"),
+    ("grinder: {params: {filaments: 1000}}", "grinder.params.filaments", "1000", "<= 64"),
+    ("grinder: {params: {noise_cells: 0}}", "grinder.params.noise_cells", "0", "1 <="),
+    ("grinder: {params: {ring_colour: 1}}", "grinder.params.ring_colour", "1", "unknown key"),
+    ("focus: {defocus_mm: 1e30}", "focus.defocus_mm", "1e+30", "DEFOCUS_MAX_MM"),
+    ("focus: {defocus_mm: .nan}", "focus.defocus_mm", "nan", "finite"),
+    ("focus: {object_distance_mm: -5}", "focus.object_distance_mm", "-5", "positive"),
+    ("focus: {object_distance_mm: 1e30}", "focus.object_distance_mm", "1e+30", "DISTANCE_MAX_MM"),
+    ("focus: {method: sharp}", "focus.method", "'sharp'", "'paraxial' or 'rms'"),
+    ("light: {field_deg: 180}", "light.field_deg", "180", "-89 < light.field_deg < 89"),
+    ("light: {field_deg: .nan}", "light.field_deg", "nan", "finite"),
+    ("light: {azimuth_deg: 1e9}", "light.azimuth_deg", "1000000000.0", "<= 360"),
+    ("light: {distance_mm: -.inf}", "light.distance_mm", "-inf", "finite"),
+    ("light: {position_mm: [0, 0, -1e300]}", "light.position_mm[2]", "-1e+300", "POSITION_MAX_MM"),
+    ("light: {position_mm: [.nan, 0, -10]}", "light.position_mm[0]", "nan", "finite"),
+    ("light: {position_mm: [0, 0, 10]}", "light.position_mm", "[0.0, 0.0, 10.0]", "z < 0"),
+    ("light: {position_mm: [0, 0, -10], field_deg: 3}", "light.field_deg", "3", "not used"),
+    ("wavelength_nm: 0", "wavelength_nm", "0", "200 <= wavelength_nm <= 3000 nm"),
+    ("wavelength_nm: .nan", "wavelength_nm", "nan", "finite"),
+    ("wavelength_nm: -500", "wavelength_nm", "-500", "WAVELENGTH_MIN_NM"),
+    ("wavelength_nm: 1e6", "wavelength_nm", "1000000.0", "<= 3000"),
+    ("png: {percentile: 150}", "png.percentile", "150", "0 < png.percentile <= 100"),
+    ("png: {percentile: 0}", "png.percentile", "0", "0 < png.percentile"),
+    ("png: {exposure: 0}", "png.exposure", "0", "positive"),
+    ("png: {exposure: .inf}", "png.exposure", "inf", "finite"),
+    ("solver: {method: magic}", "solver.method", "'magic'", "false_position"),
+    ("solver: {method: illinois, iterations: 1000}", "solver.iterations", "1000", "<= 64"),
+    ("solver: {method: illinois, iterations: -1}", "solver.iterations", "-1", "0 <="),
+    ("solver: {method: illinois, steps: 3}", "solver.steps", "3", "unknown key"),
+    ("name: ../../escape", "name", "'../../escape'", "outputs stay in --out"),
+    ("name: /tmp/abs", "name", "'/tmp/abs'", "plain file stem"),
+    ("name: 'a\\b'", "name", "'a\\\\b'", "plain file stem"),
+    ("name: '..'", "name", "'..'", "non-empty file name"),
+    ("name: ''", "name", "''", "non-empty file name"),
+    ('name: "a\\0b"', "name", "'a\\x00b'", "control characters"),
+    ("name: 'C:x'", "name", "'C:x'", "drive"),
+    ("name: [a]", "name", "['a']", "file name"),
+    ("name: " + "x" * 300, "name", "'xxxxx", "NAME_MAX_CHARS"),
+    ("colour: red", "colour", "'red'", "unknown key"),
+    ("1: red", "1", "'red'", "unknown key"),
+]
+
+
+@pytest.mark.parametrize(("extra", "key", "value", "why"), BAD, ids=[b[0][:40] for b in BAD])
+def test_bad_value_names_file_key_value_and_limit(tmp_path, extra, key, value, why):
+    path = _write(tmp_path, f"lens: {RF50}\n{extra}\n")
+    msg = _error(path)
+    assert msg.startswith(f"{path}: {key}: {value}"), msg
+    assert why in msg, msg
+
+
+def test_long_values_are_shortened(tmp_path):
+    msg = _error(_write(tmp_path, f"lens: {RF50}\nname: {'x' * 5000}\n"))
+    assert "(5002 characters)" in msg and "x" * 100 not in msg
+    msg = _error(_write(tmp_path, f"lens: {RF50}\naperture: {{shape: {'y' * 5000}}}\n"))
+    assert "y" * 100 not in msg
+
+
+def test_rays_override_is_checked_and_named(tmp_path):
+    path = _write(tmp_path, f"lens: {RF50}\n")
+    msg = _error(path, rays=100000)
+    assert msg.startswith(f"{path}: rays (--rays): 100000: expected an integer 8 <= rays")
+    assert "1e+10 rays take 280 GB" in msg  # 7 float32 values per ray in the entrance grid
+    assert load_render_config(path, rays=16).rays == 16
+
+
+def test_limits_are_module_constants():
+    assert (rc.RAYS_MIN, rc.RAYS_MAX, rc.SENSOR_PIXELS_MAX) == (8, 4096, 8192)
+    assert rc.RENDER_LIMITS["frft.pad"] == (1, rc.FRFT_PAD_MAX)
+    assert rc.GRINDER_LIMITS["dust_opacity"][:2] == (0.0, 1.0)
+    assert set(rc.GRINDER_LIMITS) | {"dust_image"} == rc._GRINDER_PARAMS
+
+
+def test_limits_themselves_are_accepted(tmp_path):
+    text = (
+        f"lens: {RF50}\nname: {'n' * rc.NAME_MAX_CHARS}\nrays: {rc.RAYS_MAX}\n"
+        f"wavelength_nm: {rc.WAVELENGTH_MIN_NM}\n"
+        f"sensor: {{pixels: {rc.FRFT_SIZE_MAX // rc.FRFT_PAD_MAX}}}\n"
+        f"frft: {{pad: {rc.FRFT_PAD_MAX}, alpha: auto}}\n"
+        "aperture: {shape: polygon, blades: 64, blade_curvature: 1, softness_mm: 0}\n"
+        "focus: {defocus_mm: 999.9}\npng: {percentile: 100, exposure: 2.5}\n"
+        "solver: {method: illinois, iterations: 64}\n"
+        "grinder: {resolution: 4096, seed: 4294967295, surfaces: [0, 3],\n"
+        "  params: {rings: 2000, ring_amplitude: 1000, dust_opacity: 1, dust_density: 1e-3,\n"
+        "           jitter_harmonics: [1, 2], jitter_spectrum: [1, 0.5], ring_profile: 1}}\n"
+    )
+    cfg = load_render_config(_write(tmp_path, text))
+    assert cfg.rays == 4096 and cfg.frft == dict(alpha="auto", pad=8)
+    assert cfg.solver == dict(method="illinois", iterations=64)
+    assert cfg.grinder["params"]["dust_density"] == 1e-3  # YAML 1.2 float (no dot)
+    assert cfg.grinder["params"]["ring_profile"] == 1.0 and cfg.grinder["seed"] == 2**32 - 1
+
+
+def test_yaml_reader_limits_and_duplicates(tmp_path):
+    lens = f"lens: {RF50}\n"
+    msg = _error(_write(tmp_path, lens + "rays: 16\nrays: 32\n"))
+    assert "rays: duplicate key: '16' (line 2) and '32' (line 3); give it once" in msg
+    msg = _error(_write(tmp_path, lens + "sensor: {pixels: 32, pixels: 64}\n"))
+    assert "sensor.pixels: duplicate key" in msg
+    bomb = lens + 'a0: &a0 ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]\n'
+    for i in range(1, 9):  # 10^9 strings once expanded
+        bomb += f"a{i}: &a{i} [{', '.join([f'*a{i - 1}'] * 10)}]\n"
+    msg = _error(_write(tmp_path, bomb + "name: *a8\n"))
+    assert "more than 100000 values with aliases expanded (MAX_YAML_NODES" in msg
+    msg = _error(_write(tmp_path, lens + "name: " + "[" * 20000 + "]" * 20000 + "\n"))
+    assert "nested deeper than 64 levels (MAX_YAML_DEPTH)" in msg
+    msg = _error(_write(tmp_path, lens + "sensor: {pixels: 32\n"))
+    assert "not valid YAML at line 3, column 1: expected ',' or '}'" in msg
+    msg = _error(_write(tmp_path, lens.encode() + b"name: caf\xe9\n"))
+    assert msg.endswith(f"not UTF-8 text (byte {len(lens) + 9}): invalid continuation byte")
+    big = _write(tmp_path, lens + "#" * (4 * 1024 * 1024) + "\n")
+    assert "larger than 4194304 bytes (MAX_YAML_BYTES)" in _error(big)
+    assert "cannot read file" in _error(tmp_path / "none.yaml")
+
+
+def test_lens_and_file_paths(tmp_path):
+    msg = _error(_write(tmp_path, "lens: nowhere.yaml\n"))
+    assert ": lens: 'nowhere.yaml': file not found" in msg
+    msg = _error(_write(tmp_path, f"lens: {tmp_path}\n"))
+    assert ": lens: " in msg and "not a file" in msg
+    msg = _error(_write(tmp_path, "rays: 16\n"))
+    assert msg.endswith(": lens: None: missing: the lens file to render")
+
+
+def test_a_solver_block_renders(tmp_path):
+    """The documented `solver: {method: false_position, iterations: 2}` block (it crashed with
+    `make_solver() got an unexpected keyword argument 'method'`): it is the solver used, and
+    it renders the texture the default solver does (tiny: 16^2 rays, 32^2 pixels)."""
+    from jaxbokeh.io._render_run import render_config, setup_render
+    from jaxbokeh.solvers import FalsePosition
+
+    base = (
+        f"lens: {COMPACT}\nrays: 16\nsensor: {{pixels: 32}}\nfocus: {{object_distance_mm: 1e3}}\n"
+    )
+    block = "solver: {method: false_position, iterations: 2}\n"
+    setup = setup_render(load_render_config(_write(tmp_path, base + block)))
+    assert setup.solver == FalsePosition(2)
+    image, _ = render_config(setup, progress=False)
+    plain, _ = render_config(setup_render(load_render_config(_write(tmp_path, base, "p.yaml"))),
+                             progress=False)  # fmt: skip
+    assert np.isfinite(image).all() and image.sum() > 0
+    np.testing.assert_allclose(image.sum(), plain.sum(), rtol=1e-4)
