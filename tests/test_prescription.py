@@ -691,3 +691,157 @@ def test_same_crossing_inside_the_axial_beam_is_an_error():
         "surfaces[2].thickness: surfaces 2 and 3 cross inside their apertures"
     )
     assert "with thickness 1.0" in problem
+
+
+# ----------------------------------------------------------------------------------------
+# the bounded YAML reader (jaxbokeh.io._yaml): size, depth and alias limits; numbers
+
+
+_SINGLET = (
+    "surfaces:\n"
+    "  - {radius: 50.0, thickness: 5.0, material: {nd: 1.5, vd: 60}, semi_diameter: 10,\n"
+    "     aspheric: ASPH}\n"
+    "  - {radius: -50.0, thickness: 2.0, semi_diameter: 10, stop: true, id: ID}\n"
+    "  - {radius: null, thickness: 45.0, semi_diameter: 12}\n"
+)
+
+
+def _singlet(asph="{}", label="rear"):
+    return _SINGLET.replace("ASPH", asph).replace("ID", label)
+
+
+def _bomb() -> str:
+    """Anchors that expand to 10^9 strings (a "billion laughs"), kept under `notes`."""
+    lines = ["notes:", f"  - &a0 [{', '.join(['lol'] * 10)}]"]
+    lines += [f"  - &a{i} [{', '.join([f'*a{i - 1}'] * 10)}]" for i in range(1, 9)]
+    return "\n".join(lines) + "\n"
+
+
+@pytest.mark.parametrize("where", ["name", "surface"])
+def test_alias_bomb_is_refused_not_expanded(tmp_path, where):
+    text = _bomb() + ("name: *a8\n" + _singlet() if where == "name" else _singlet(label="*a8"))
+    e = _error(_write(tmp_path, text))
+    (problem,) = e.problems
+    assert problem.startswith("refused YAML at line ")
+    assert problem.endswith("more than 100000 values with aliases expanded (MAX_YAML_NODES; an "
+                            "alias bomb?)")  # fmt: skip
+
+
+def test_aliases_within_the_limit_are_fine(tmp_path):
+    text = "notes: &n [note one, note two]\nid: *n\nname: aliased\n" + _singlet()
+    assert load_prescription(_write(tmp_path, text)).name == "aliased"
+
+
+def test_recursive_alias_is_refused(tmp_path):
+    e = _error(_write(tmp_path, "notes: &a [1, *a]\n" + _singlet()))
+    assert e.problems == [
+        "refused YAML at line 1, column 15: alias *a refers to a collection that contains it "
+        "(a recursive structure)"
+    ]
+
+
+@pytest.mark.parametrize(
+    ("text", "line", "column"),
+    [
+        ("[" * 20000 + "]" * 20000 + "\n", 1, 65),  # flow sequences
+        ("a: " + "{a: " * 900 + "1" + "}" * 900 + "\n", 1, 253),  # flow mappings
+        ("".join("  " * i + "a:\n" for i in range(900)) + "  " * 900 + "1\n", 64, 127),  # block
+    ],
+    ids=["20000-brackets", "900-flow-mappings", "900-block-mappings"],
+)
+def test_deep_nesting_is_a_clean_error(tmp_path, text, line, column):
+    e = _error(_write(tmp_path, text))
+    assert e.problems == [
+        f"refused YAML at line {line}, column {column}: nested deeper than 64 levels "
+        "(MAX_YAML_DEPTH)"
+    ]
+
+
+def test_recursion_in_pyyaml_itself_is_a_clean_error():
+    """Beyond the depth limit PyYAML's composer recurses; a RecursionError there (a limit
+    set above Python's stack) is still one clean error."""
+    from jaxbokeh.io._yaml import YamlError, parse_yaml
+
+    with pytest.raises(YamlError) as info:
+        parse_yaml("[" * 20000 + "]" * 20000, "deep.yaml", max_depth=10**6)
+    assert str(info.value) == "deep.yaml: refused YAML: nested too deeply to read"
+
+
+def test_nesting_at_the_limit_is_read_and_shown_short(tmp_path):
+    e = _error(_write(tmp_path, "[" * 64 + "]" * 64 + "\n"))
+    (problem,) = e.problems
+    assert problem.startswith("expected a mapping at the top level, got list [[[[")
+    assert problem.endswith("... (128 characters)") or len(problem) < 200
+
+
+def test_oversized_file_is_not_parsed(tmp_path):
+    e = _error(_write(tmp_path, _singlet() + "#" * (4 * 1024 * 1024) + "\n"))
+    assert e.problems == ["file larger than 4194304 bytes (MAX_YAML_BYTES): not read as YAML"]
+
+
+def test_a_text_file_is_not_repeated_whole(tmp_path):
+    """A lens path that points at some other text file (a system file, a README) reports it
+    shortened, not the whole file."""
+    e = _error(_write(tmp_path, "lorem ipsum dolor sit amet " * 2000))
+    (problem,) = e.problems
+    assert problem.startswith("expected a mapping at the top level, got str 'lorem ipsum")
+    assert problem.endswith("characters)") and len(problem) < 200
+
+
+def test_utf16_and_control_characters(tmp_path):
+    e = _error(_write(tmp_path, "name: x\n".encode("utf-16")))
+    assert e.problems == [
+        "not UTF-8 text (byte 0): invalid start byte (it starts with a UTF-16 byte-order mark: "
+        "save it as UTF-8)"
+    ]
+    e = _error(_write(tmp_path, "name: x\nid: a\x01b\n"))
+    assert e.problems == [
+        "not valid YAML at line 2, column 6: unacceptable character #x0001 (control "
+        "characters are not allowed)"
+    ]
+
+
+def test_huge_integer_is_a_problem_not_an_overflow(tmp_path):
+    text = _singlet().replace("radius: 50.0", "radius: 1" + "0" * 400)
+    e = _error(_write(tmp_path, text))
+    (problem,) = e.problems
+    assert problem.startswith("surfaces[0].radius: expected a finite number, got 10000")
+    assert problem.endswith("... (401 characters)")
+
+
+def test_numbers_beyond_float32_are_refused(tmp_path):
+    e = _error(_write(tmp_path, _singlet().replace("thickness: 45.0", "thickness: 1.0e300")))
+    assert e.problems == [
+        "surfaces[2].thickness: expected |value| <= 1e+18 (MAX_MAGNITUDE: beyond it float32 "
+        "traces overflow), got 1e+300"
+    ]
+
+
+def test_exponent_without_a_dot_is_a_number(tmp_path):
+    """YAML 1.2 reads `1e-6` as a float (PyYAML's YAML 1.1 as a string)."""
+    p = load_prescription(_write(tmp_path, _singlet("{4: 1e-6, A6: -2E-9}")))
+    assert p.surfaces[0].aspheric == {4: 1e-6, 6: -2e-9}
+
+
+@pytest.mark.parametrize(
+    ("asph", "expected"),
+    [
+        ("{4: 1e-6, A4: 2e-6}", "surfaces[0].aspheric.A4: power 4 given twice (4 and 'A4' "
+                                "name the same coefficient); give it once"),
+        ("{a6: 1.0e-8, A6: 1.0e-8}", "surfaces[0].aspheric.A6: power 6 given twice ('a6' and "
+                                     "'A6' name the same coefficient); give it once"),
+        ("{4: 1.0e-6, 4.0: 2.0e-6}", "surfaces[0].aspheric.4.0: duplicate key: '1.0e-6' "
+                                     "(line 3) and '2.0e-6' (line 3); give it once"),
+    ],
+    ids=["number-and-letter", "two-letter-cases", "int-and-float"],
+)
+def test_one_power_given_twice(tmp_path, asph, expected):
+    e = _error(_write(tmp_path, _singlet(asph)))
+    assert expected in e.problems, e.problems
+
+
+def test_long_aspheric_key_is_shortened(tmp_path):
+    e = _error(_write(tmp_path, _singlet("{A" + "9" * 900 + ": 1.0}")))  # < 1024: a YAML key
+    (problem,) = e.problems
+    assert problem.startswith("surfaces[0].aspheric.'A9999")
+    assert "power must be an integer in 1..30" in problem and len(problem) < 300
