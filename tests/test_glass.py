@@ -3,6 +3,7 @@ dispersion carried through paraxial optics and real rays."""
 
 import math
 import pathlib
+import warnings
 
 import jax
 import jax.numpy as jnp
@@ -215,11 +216,18 @@ def test_glass_source_is_a_per_lens_choice():
 
 def test_unknown_glass_falls_back_with_a_note_or_errors_when_strict():
     mat = {"glass": "S-LAH99", "nd": 2.001, "vd": 29.13}
-    with pytest.warns(jb.io.GlassWarning, match=r"x.yaml: glass name\(s\) not used at "
-                      r"surfaces\[0\]\.material\.glass"):  # fmt: skip
-        p = jb.parse_prescription(_singlet(mat), source="x.yaml")
+    with pytest.warns(jb.io.GlassWarning, match=r"fallback.yaml: glass name\(s\) not used at "
+                      r"surfaces\[0\]\.material\.glass; .*not_in_catalogs: true"):  # fmt: skip
+        p = jb.parse_prescription(_singlet(mat), source="fallback.yaml")
     assert p.surfaces[0].catalog_glass is None and p.surfaces[0].nd == 2.001
     assert "unknown glass 'S-LAH99'" in p.notes[0] and p.notes[0].endswith("using the stated nd/vd")
+    # once per file and process: loading it again says nothing more (the note stays)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        again = jb.parse_prescription(_singlet(mat), source="fallback.yaml")
+    assert again.notes == p.notes
+    with pytest.warns(jb.io.GlassWarning, match="other.yaml"):  # another file warns again
+        jb.parse_prescription(_singlet(mat), source="other.yaml")
     with pytest.raises(jb.PrescriptionError) as e:
         jb.parse_prescription(_singlet(mat, glass_source="catalog"), source="x.yaml")
     assert e.value.problems == [
@@ -231,7 +239,8 @@ def test_unknown_glass_falls_back_with_a_note_or_errors_when_strict():
 
 def test_a_name_that_contradicts_the_stated_nd_is_caught():
     mat = {"glass": "N-BK7", "nd": 1.6, "vd": 60.0}  # a transcription slip
-    p = jb.parse_prescription(_singlet(mat))
+    with pytest.warns(jb.io.GlassWarning, match=r"slip.yaml: glass name\(s\) not used"):
+        p = jb.parse_prescription(_singlet(mat), source="slip.yaml")
     assert p.surfaces[0].catalog_glass is None and "a different glass" in p.notes[0]
     with pytest.raises(jb.PrescriptionError, match=r"SCHOTT:N-BK7 \(exact name\) has n_d 1.516800"):
         jb.parse_prescription(_singlet(mat, glass_source="catalog"))
@@ -247,11 +256,30 @@ def test_bad_glass_keys_name_the_key_and_value():
     ]
 
 
-def test_glass_catalogs_restrict_and_order_the_lookup():
+def test_glass_catalogs_order_the_lookup_and_other_catalogs_follow():
     p = jb.parse_prescription(_singlet({"glass": "SF11"}, glass_catalogs=["HIKARI"]))
-    assert p.surfaces[0].catalog_glass == "HIKARI:SF11"
-    with pytest.raises(jb.PrescriptionError, match="unknown glass 'TAC8' in catalogs SCHOTT"):
-        jb.parse_prescription(_singlet({"glass": "TAC8"}, glass_catalogs=["SCHOTT"]))
+    assert p.surfaces[0].catalog_glass == "HIKARI:SF11" and p.notes == ()
+    # a name in none of the listed catalogs is looked up in every shipped one, with a note
+    p = jb.parse_prescription(_singlet({"glass": "TAC8"}, glass_catalogs=["SCHOTT"]))
+    assert p.surfaces[0].catalog_glass == "HOYA:TAC8"
+    assert p.notes == (
+        "surfaces[0].material.glass: 'TAC8' not in SCHOTT; found as HOYA:TAC8 (exact name)",
+    )
+    # rule before catalog: an exact name elsewhere beats a loose spelling in a listed catalog
+    g, how = find_glass("K-BK7", catalogs=("SCHOTT",))
+    assert (g.vendor, g.name) == ("SUMITA", "K-BK7") and "not in SCHOTT" in how
+    g, how = find_glass("L-TIM28_MOLD", catalogs=("SCHOTT", "HIKARI", "HOYA"))
+    assert (g.vendor, g.name) == ("OHARA", "L-TIM28")
+    assert how == (
+        "'L-TIM28_MOLD' not in SCHOTT, HIKARI, HOYA; found as OHARA:L-TIM28 "
+        "(name without its '_' qualifier)"
+    )
+    with pytest.raises(GlassError, match=r"unknown glass 'TAC9' in catalogs SCHOTT, nor in the "
+                       r"other shipped catalogs \(OHARA, HOYA, HIKARI, CDGM, SUMITA\); closest: "
+                       r"HOYA:TAC8"):  # fmt: skip
+        find_glass("TAC9", catalogs=("SCHOTT",))
+    with pytest.raises(GlassError, match=r"unknown glass 'SCHOTT:S-LAH66' in catalogs SCHOTT;"):
+        find_glass("SCHOTT:S-LAH66")  # an explicit vendor is not widened
 
 
 def test_convert_keeps_the_glass_choice(tmp_path):
@@ -321,16 +349,29 @@ def test_per_ray_wavelengths_equal_monochromatic_traces(lens_dir):
     assert np.ptp(y[ok]) > 0
 
 
-def test_fallback_numbers_give_way_to_a_resolved_name():
+def test_fallback_numbers_are_placeholders_never_data():
     # Zemax GLAS semantics (`fallback: true`, written by the .zmx importer)
     p = jb.parse_prescription(_singlet({"glass": "N-BK7", "nd": 1.5, "vd": 40.0, "fallback": True}))
     s = p.surfaces[0]
     assert s.catalog_glass == "SCHOTT:N-BK7" and s.nd == pytest.approx(1.5168, abs=1e-6)
     assert p.notes == ()
-    q = jb.parse_prescription(
-        _singlet({"glass": "NOPE-1", "nd": 1.5, "vd": 40.0, "fallback": True})
+    # placeholders do not break ties either: 'BK7' by the stated 1.5168 would be N-BK7, as a
+    # placeholder it is the ambiguous name it is
+    with pytest.raises(jb.PrescriptionError, match=r"glass 'BK7' is ambiguous"):
+        jb.parse_prescription(_singlet({"glass": "BK7", "nd": 1.5168, "fallback": True}))
+    # a name found nowhere is an error, not the placeholder numbers
+    nope = {"glass": "NOPE-1", "nd": 1.5, "vd": 40.0, "fallback": True}
+    with pytest.raises(jb.PrescriptionError) as e:
+        jb.parse_prescription(_singlet(nope), source="f.yaml")
+    (problem,) = e.value.problems
+    assert problem.startswith("surfaces[0].material.glass: unknown glass 'NOPE-1' in catalogs")
+    assert "the nd 1.5 / vd 40.0 beside it are a placeholder" in problem
+    assert problem.endswith("glass_source: nd_vd to use them, got 'NOPE-1'")
+    q = jb.parse_prescription(_singlet(nope, glass_source="nd_vd"))
+    assert q.surfaces[0].catalog_glass is None and (q.surfaces[0].nd, q.surfaces[0].vd) == (
+        1.5,
+        40.0,
     )
-    assert q.surfaces[0].catalog_glass is None and q.surfaces[0].nd == 1.5
     with pytest.raises(jb.PrescriptionError, match=r"fallback: expected true or false, got str"):
         jb.parse_prescription(_singlet({"glass": "N-BK7", "nd": 1.5, "fallback": "yes"}))
 
@@ -350,3 +391,84 @@ def test_cli_info_lists_each_medium_and_its_source(lens_dir, capsys):
     text = capsys.readouterr().out
     assert "after surfaces[0]: 'S-LAH65V' -> OHARA:S-LAH65V, n = 1.80" in text
     assert "after surfaces[3]: 'S-LAH99' -> nd/vd model (nd 2.001, vd 29.13)" in text
+
+
+# ----------------------------------------------------------------------------------------
+# not_in_catalogs: a data sheet that knows its glass is newer than the shipped catalogs
+
+
+def test_not_in_catalogs_keeps_the_stated_nd_vd_without_a_warning():
+    mat = {"glass": "S-LAH99", "nd": 2.001, "vd": 29.13, "not_in_catalogs": True}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        p = jb.parse_prescription(_singlet(mat), source="marked.yaml")
+    s = p.surfaces[0]
+    assert (s.nd, s.vd, s.catalog_glass, s.not_in_catalogs, p.notes) == (
+        2.001, 29.13, None, True, ()
+    )  # fmt: skip
+    lens = jb.lens_from_prescription(p, jnp.float64)
+    assert not bool(lens.catalog[0])
+    assert float(lens.indices(486.1327)[0]) == pytest.approx(
+        float(ndvd_index(2.001, 29.13, 486.1327)), abs=1e-12
+    )
+    # a mark that is out of date (the name does resolve) is said in a note; nd/vd still win
+    stale = {"glass": "S-LAH66", "nd": 1.7725, "vd": 49.5, "not_in_catalogs": True}
+    q = jb.parse_prescription(_singlet(stale))
+    assert q.surfaces[0].catalog_glass is None and q.surfaces[0].nd == 1.7725
+    assert q.notes == (
+        "surfaces[0].material.glass: marked not_in_catalogs, but 'S-LAH66' -> OHARA:S-LAH66 "
+        "(exact name); the stated nd/vd are used (drop not_in_catalogs to use the catalog)",
+    )
+    with pytest.raises(jb.PrescriptionError, match=r"surfaces\[0\]\.material\.glass: marked "
+                       r"not_in_catalogs .* glass_source: catalog takes every glass from a "
+                       r"catalog, got 'S-LAH99'"):  # fmt: skip
+        jb.parse_prescription(_singlet(mat, glass_source="catalog"))
+
+
+@pytest.mark.parametrize(
+    "mat, problem",
+    [
+        ({"glass": "S-LAH99", "nd": 2.0, "not_in_catalogs": "yes"},
+         "surfaces[0].material.not_in_catalogs: expected true or false, got str 'yes'"),
+        ({"glass": "S-LAH99", "not_in_catalogs": True},
+         "surfaces[0].material.not_in_catalogs: says the stated nd/vd are the data for a glass "
+         "name: give both glass and nd, got dict {'glass': 'S-LAH99', 'not_in_catalogs': True}"),
+        ({"glass": "S-LAH99", "nd": 2.0, "fallback": True, "not_in_catalogs": True},
+         "surfaces[0].material.not_in_catalogs: contradicts fallback: true (the nd/vd cannot be "
+         "both the data and a placeholder); give one of them"),
+    ],
+)  # fmt: skip
+def test_not_in_catalogs_is_validated(mat, problem):
+    with pytest.raises(jb.PrescriptionError) as e:
+        jb.parse_prescription(_singlet(mat))
+    assert problem in e.value.problems
+
+
+def test_convert_keeps_not_in_catalogs(tmp_path, lens_dir):
+    out = tmp_path / "rf50.yaml"
+    assert (
+        main(["convert", str(lens_dir / "canon_rf50_f1.2L_US20190265441_ex2.yaml"), str(out)]) == 0
+    )
+    mats = [s["material"] for s in yaml.safe_load(out.read_text())["surfaces"] if s["material"]]
+    assert [m["glass"] for m in mats if m.get("not_in_catalogs")] == ["S-LAH99", "S-LAH98"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        jb.load_prescription(out)
+
+
+def _shipped_lens_files():
+    root = pathlib.Path(__file__).parents[1] / "configs"
+    files = sorted((root / "lenses").glob("*.yaml")) + sorted((root / "stress").glob("*.yaml"))
+    return [f for f in files if isinstance(yaml.safe_load(f.read_text()).get("surfaces"), list)]
+
+
+@pytest.mark.parametrize("path", _shipped_lens_files(), ids=lambda p: p.stem)
+def test_shipped_lens_files_load_without_any_warning(path):
+    """Every shipped lens loads silently (no GlassWarning filter in pyproject.toml): glasses
+    newer than the 2017 catalogs are marked not_in_catalogs in the data sheet."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        jb.io._prescription._WARNED.clear()  # as in a fresh process
+        p = jb.load_prescription(path)
+        jb.lens_from_prescription(p, jnp.float64)
+    assert not [n for n in p.notes if n.endswith("using the stated nd/vd")]

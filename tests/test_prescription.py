@@ -5,6 +5,7 @@ the key path and the offending value."""
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 import pathlib
 
@@ -68,8 +69,17 @@ def test_config_copies_match_shared_lenses():
     for path in _yaml_files(CONFIG_LENSES):
         if path.name in shared:
             a, b = load_prescription(path), load_prescription(shared[path.name])
-            assert a.surfaces == b.surfaces, path.name
-            assert (a.name, a.object_index, a.notes) == (b.name, b.object_index, b.notes)
+            # a copy may mark glasses newer than the catalogs `not_in_catalogs` (README
+            # "Glass"), exactly where the original notes an unknown name
+            marked = [i for i, s in enumerate(a.surfaces) if s.not_in_catalogs]
+            unknown = [n for n in b.notes if n.endswith("using the stated nd/vd")]
+            assert [f"surfaces[{i}].material.glass: unknown glass" for i in marked] == [
+                n.split(" '")[0] for n in unknown
+            ], path.name
+            plain = [dataclasses.replace(s, not_in_catalogs=False) for s in a.surfaces]
+            assert plain == list(b.surfaces), path.name
+            notes = tuple(n for n in b.notes if n not in unknown)
+            assert (a.name, a.object_index, a.notes) == (b.name, b.object_index, notes)
 
 
 def test_real_file_metadata_and_clipping_note():
@@ -326,7 +336,8 @@ CASES = [
     (
         "material-unknown-key",
         _set(0, material={"nd": 1.5, "ne": 1.51}),
-        "surfaces[0].material.ne: unknown material key (allowed: nd, vd, glass, fallback)",
+        "surfaces[0].material.ne: unknown material key "
+        "(allowed: nd, vd, glass, fallback, not_in_catalogs)",
     ),
     (
         "empty-surfaces",
@@ -596,7 +607,8 @@ def test_accepted_optional_and_informational_keys():
         aspheric={"A4": 1e-6, 6: -2e-9, "a3": 1e-7, 5: 0.0},
     )
     s0["material"].update(glass="N-BK7", nd_vd_origin="catalog")
-    p = parse_prescription(data, "ok.yaml")
+    with pytest.warns(jaxbokeh.io.GlassWarning, match="ok.yaml"):  # N-BK7 is not nd 1.5
+        p = parse_prescription(data, "ok.yaml")
     s = p.surfaces[0]
     assert s.aspheric == {4: 1e-6, 6: -2e-9, 3: 1e-7, 5: 0.0}
     assert s.is_aspheric and s.conic == -0.5 and s.label == "1"

@@ -1,6 +1,8 @@
 """Zemax .zmx import: encodings, units, EVENASPH PARM convention, glass fallbacks, rejected
 features with line numbers, `jaxbokeh convert`, and traces equal to the YAML lens."""
 
+import math
+
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -135,11 +137,11 @@ def test_cli_info_accepts_zmx(tmp_path, capsys):
     [
         (
             ("TYPE EVENASPH", "TYPE TOROIDAL"),
-            "line 17 (surface 2): surface type TOROIDAL is not supported",
+            "line 17 (surface 2): surface type 'TOROIDAL' is not supported",
         ),
         (
             ("TYPE EVENASPH", "TYPE COORDBRK"),
-            "line 17 (surface 2): surface type COORDBRK is not supported",
+            "line 17 (surface 2): surface type 'COORDBRK' is not supported",
         ),
         (
             ("  CONI -0.8", "  CONI -0.8\n  SCBD 1 0 0 0 0 5 0 0"),
@@ -150,13 +152,13 @@ def test_cli_info_accepts_zmx(tmp_path, capsys):
             "line 24 (surface 2): mirrors are not supported",
         ),
         (("UNIT MM", "UNIT FT"), "line 4: UNIT 'FT' is not supported"),
-        (("CURV 0.02 ", "CURV abc "), "line 18 (surface 2): expected a number, got 'abc'"),
+        (("CURV 0.02 ", "CURV abc "), "line 18 (surface 2): CURV expects a number, got 'abc'"),
     ],
 )
 def test_unsupported_features_are_rejected_with_line_and_surface(tmp_path, edit, message):
     text = _singlet().replace(*edit, 1)
     path = _write(tmp_path, text)
-    with pytest.raises(jb.PrescriptionError) as e:
+    with pytest.raises(jb.io.ZemaxError) as e:
         jb.load_prescription(path)
     assert f"{path}: {message}" in str(e.value)
 
@@ -285,3 +287,275 @@ def test_model_glass_is_its_nd_and_vd(tmp_path):
     p = jb.load_prescription(_write(tmp_path, text))
     s = p.surfaces[1]
     assert (s.nd, s.vd, s.glass, s.catalog_glass) == (1.6, 40.0, None, None) and p.notes == ()
+
+
+# ----------------------------------------------------------------------------------------
+# malformed files: one ZemaxError naming file, line, surface and the (shortened) value
+
+
+def _set_line(text: str, n: int, new: str | None) -> str:
+    """`text` with line `n` (1-based) replaced by `new` (None: removed)."""
+    lines = text.split("\n")
+    assert lines[n - 1].strip(), "the singlet's line numbers moved"
+    lines[n - 1 : n] = [] if new is None else [new]
+    return "\n".join(lines)
+
+
+@pytest.mark.parametrize(
+    "line, new, message",
+    [
+        (18, "  CURV", "line 18 (surface 2): CURV needs 1 value(s), got '  CURV'"),
+        (23, "  DISZ ", "line 23 (surface 2): DISZ needs 1 value(s), got '  DISZ '"),
+        (20, "  PARM 2", "line 20 (surface 2): PARM needs 2 value(s), got '  PARM 2'"),
+        (15, "SURF", "line 15 (surface 1): SURF needs a value, got 'SURF'"),
+        (24, "  GLAS", "line 24 (surface 2): GLAS needs 1 value(s), got '  GLAS'"),
+        (25, "  DIAM", "line 25 (surface 2): DIAM needs 1 value(s), got '  DIAM'"),
+        (22, "  CONI", "line 22 (surface 2): CONI needs 1 value(s), got '  CONI'"),
+        (4, "UNIT", "line 4: UNIT needs a value, got 'UNIT'"),
+        (17, "  TYPE", "line 17 (surface 2): TYPE needs 1 value(s), got '  TYPE'"),
+        (20, "  PARM 2 nan", "line 20 (surface 2): PARM 2 expects a number, got 'nan'"),
+        (20, "  PARM 2 inf", "line 20 (surface 2): PARM 2 expects a number, got 'inf'"),
+        (18, "  CURV 1e400", "line 18 (surface 2): CURV expects a finite number, got '1e400'"),
+        (
+            20,
+            "  PARM 2.7 1e-6",
+            "line 20 (surface 2): PARM expects an integer parameter number, got '2.7'",
+        ),  # fmt: skip
+        (22, "  CO\x00NI -0.8", "line 22 (surface 2): control character '\\x00' at column 5"),
+        (22, "  CONI -0.8\x00", "line 22 (surface 2): control character '\\x00' at column 12"),
+        (26, "SURF 2", "line 26: SURF 2: surface 2 is given twice (first at line 15)"),
+        (26, "SURF 4", "line 26: SURF 4: expected SURF 3: surfaces are numbered 0, 1, 2"),
+        (
+            19,
+            "  CURV 0.03",
+            "line 19 (surface 2): CURV is given twice in surface 2 (lines 18 and 19)",
+        ),  # fmt: skip
+        (21, "  PARM 2 1e-7", "line 21 (surface 2): PARM 2 is given twice"),
+        (
+            24,
+            "  GLAS N-BK7 0 0 1.5",
+            "line 24 (surface 2): GLAS expects a name and then at least 4 numbers",
+        ),  # fmt: skip
+        (25, "  DIAM 0", "line 25 (surface 2): DIAM (the semi-diameter) must be > 0, got 0.0"),
+        (
+            25,
+            None,
+            "line 15 (surface 2): no DIAM line: every surface between object and image "
+            "needs its semi-diameter",
+        ),  # fmt: skip
+        (13, None, "line 9 (surface 1): no DISZ line"),
+        (21, "  PARM 16 1e-30", "line 21 (surface 2): PARM 16 (r^32) is beyond PARM 15"),
+        (8, "  DISZ 10\n  GLAS N-BK7", "line 9 (surface 0): an object in a medium"),
+        (
+            34,
+            "  DISZ 0\n  GLAS N-BK7",
+            "line 35 (surface 4): the last surface, the image, has "
+            "GLAS 'N-BK7'; an image surface has no glass (the file may be cut short after "
+            "surface 4)",
+        ),  # fmt: skip
+        (34, "  DISZ 3", "line 34 (surface 4): the last surface, the image, has DISZ 3.0"),
+        (33, "  CURV 0.01", "line 33 (surface 4): the last surface, the image, is curved"),
+        (
+            24,
+            "  GLAS " + "X" * 5000,
+            "line 24 (surface 2): surfaces[1].material.glass: glass "
+            "name of 5000 characters is longer than 64",
+        ),  # fmt: skip
+        (29, "  DISZ 1e300", "line 29 (surface 3): surfaces[2].thickness: expected |value|"),
+    ],
+)
+def test_malformed_lines_are_one_error_naming_line_surface_and_value(tmp_path, line, new, message):
+    path = _write(tmp_path, _set_line(_singlet(), line, new))
+    with pytest.raises(jb.io.ZemaxError) as e:
+        jb.load_prescription(path)
+    assert e.value.source == str(path) and len(e.value.problems) == 1
+    assert f"{path}: {message}" in str(e.value)
+    assert len(str(e.value)) < 600  # values are shown shortened
+    assert main(["info", str(path)]) == 1  # the CLI prints it, no traceback
+
+
+def test_file_level_problems(tmp_path, monkeypatch):
+    import jaxbokeh.io._zemax as zmx
+
+    raw = b"\xff\xfe" + _singlet().encode("utf-16-le")
+    (tmp_path / "odd.zmx").write_bytes(raw + b"\x00")
+    with pytest.raises(jb.io.ZemaxError, match=r"odd.zmx: UTF-16 file with an odd number of "
+                       rf"bytes \({len(raw) + 1}\): cut short or damaged"):  # fmt: skip
+        jb.load_prescription(tmp_path / "odd.zmx")
+    (tmp_path / "sur.zmx").write_bytes(raw[:40] + b"\x00\xd8A\x00" + raw[40:])  # lone surrogate
+    with pytest.raises(jb.io.ZemaxError, match=r"sur.zmx: not valid UTF-16 at byte 40"):
+        jb.load_prescription(tmp_path / "sur.zmx")
+    (tmp_path / "dir.zmx").mkdir()
+    with pytest.raises(jb.io.ZemaxError, match=r"dir.zmx: not a regular file"):
+        jb.load_prescription(tmp_path / "dir.zmx")
+    with pytest.raises(jb.io.ZemaxError, match=r"nope.zmx: cannot read file: No such file"):
+        jb.load_prescription(tmp_path / "nope.zmx")
+    big = _write(tmp_path, _singlet(), "big.zmx")
+    monkeypatch.setattr(zmx, "MAX_BYTES", 100)
+    with pytest.raises(jb.io.ZemaxError, match=rf"big.zmx: file of {big.stat().st_size} bytes "
+                       r"is larger than the 100 bytes \(MAX_BYTES\)"):  # fmt: skip
+        jb.load_prescription(big)
+
+
+def test_the_number_of_surfaces_is_capped():
+    from jaxbokeh.io._zemax import MAX_SURFACES
+
+    blocks = "".join(f"SURF {i}\n  DISZ 1\n  DIAM 1\n" for i in range(MAX_SURFACES + 1))
+    with pytest.raises(jb.io.ZemaxError, match=rf"x.zmx: line {3 * MAX_SURFACES + 1}: more than "
+                       rf"{MAX_SURFACES} surfaces \(MAX_SURFACES"):  # fmt: skip
+        jb.io.parse_zmx(blocks, "x.zmx")
+
+
+@pytest.mark.parametrize("which", ["singlet", "export"])
+def test_a_file_cut_at_any_byte_is_the_whole_lens_or_an_error(which):
+    """A truncated export never loads as another lens (the issue: a cut file loaded as a
+    one-surface lens with EFL -inf): the only cuts that load end inside the image block, and
+    they are the complete lens; every other cut is a ZemaxError."""
+    from jaxbokeh.io._zemax import decode_zmx
+
+    text, enc = (_singlet(), "utf-8") if which == "singlet" else (REAL_EXPORT, "utf-16")
+    raw = text.replace("\n", "\r\n").encode(enc)
+    full = jb.parse_prescription(jb.io.parse_zmx(decode_zmx(raw)))
+    image_block = raw.rindex("SURF 4".encode("utf-16-le" if enc == "utf-16" else enc))
+    loaded = []
+    for cut in range(len(raw)):
+        try:
+            mapping = jb.io.parse_zmx(decode_zmx(raw[:cut], "cut.zmx"), "cut.zmx")
+        except jb.io.ZemaxError as e:
+            where = e.problems[0].split(":")[0]
+            assert e.source == "cut.zmx" and ("line" in where or "UTF-16" in where), cut
+            continue
+        assert jb.parse_prescription(mapping).surfaces == full.surfaces, cut
+        loaded.append(cut)
+    assert loaded and min(loaded) > image_block and loaded[-1] >= len(raw) - 2
+
+
+# ----------------------------------------------------------------------------------------
+# OpticStudio's glass rule: GLAS nd/vd beside a catalog name are placeholders, never data
+
+# An OpticStudio-style export (written for this test) of an air-spaced doublet: the front
+# element is the OHARA moulding glass L-TIM28, written `L-TIM28_MOLD`, while GCAT lists
+# SCHOTT, HIKARI, RPO (not shipped) and HOYA; every GLAS line carries the 1.5 / 40
+# placeholders OpticStudio writes for a catalog glass.
+MOLD_EXPORT = """VERS 190513 80 123457 L123457
+MODE SEQ
+NAME mould test
+UNIT MM X W X CM MR CPMM
+ENPD 8.0
+GCAT SCHOTT HIKARI RPO HOYA
+SURF 0
+  TYPE STANDARD
+  CURV 0.0 0 0 0 0 ""
+  MIRR 2 0
+  DISZ INFINITY
+SURF 1
+  STOP
+  TYPE STANDARD
+  CURV 5.0E-2 0 0 0 0 ""
+  MIRR 2 0
+  DISZ 4.0
+  GLAS L-TIM28_MOLD 0 0 1.5 4.0E+1 0 0 0 0 0 0
+  DIAM 6.0 1 0 0 1 ""
+SURF 2
+  TYPE STANDARD
+  CURV -1.6666666666666666E-2 0 0 0 0 ""
+  MIRR 2 0
+  DISZ 1.0
+  DIAM 6.0 1 0 0 1 ""
+SURF 3
+  TYPE STANDARD
+  CURV 3.3333333333333333E-2 0 0 0 0 ""
+  MIRR 2 0
+  DISZ 3.0
+  GLAS N-BK7 0 0 1.5 4.0E+1 0 0 0 0 0 0
+  DIAM 6.0 1 0 0 1 ""
+SURF 4
+  TYPE STANDARD
+  CURV 0.0 0 0 0 0 ""
+  MIRR 2 0
+  DISZ 2.0E+1
+  DIAM 6.0 1 0 0 1 ""
+SURF 5
+  TYPE STANDARD
+  CURV 0.0 0 0 0 0 ""
+  DISZ 0
+  DIAM 4.0 0 0 0 1 ""
+BLNK
+TOL TOFF   0   0              0              0   0 0 0
+MNUM 1 1
+"""
+
+
+def _catalog_formula(vendor: str, name: str):
+    """n(lambda_nm) straight from the refractiveindex.info file (formula 2, Sellmeier):
+    n^2 = 1 + C0 + sum B_i l^2 / (l^2 - C_i), l in um; independent of jaxbokeh.glass."""
+    import importlib.resources
+
+    pytest.importorskip("refractiveindex")
+    root = importlib.resources.files("refractiveindex") / "database" / "data" / "specs"
+    entry = yaml.safe_load((root / vendor / "optical" / f"{name}.yml").read_text())["DATA"][0]
+    assert entry["type"] == "formula 2"
+    c = [float(x) for x in entry["coefficients"].split()]
+
+    def n(lam_nm):
+        l2 = (lam_nm / 1e3) ** 2
+        return math.sqrt(
+            1 + c[0] + sum(b * l2 / (l2 - cc) for b, cc in zip(c[1::2], c[2::2], strict=True))
+        )
+
+    return n
+
+
+def _efl(curvatures, thicknesses, indices):
+    """Hand y-nu trace of a collimated ray: EFL = -y0 / nu_final."""
+    y, nu, n = 1.0, 0.0, 1.0
+    for c, t, n2 in zip(curvatures, thicknesses, indices, strict=True):
+        nu = nu - y * (n2 - n) * c
+        y, n = y + t * nu / n2, n2
+    return -1.0 / nu
+
+
+def test_a_moulding_glass_from_an_unlisted_catalog_is_found_with_a_note(tmp_path):
+    path = _write(tmp_path, MOLD_EXPORT, "mould.zmx", encoding="utf-16")
+    p = jb.load_prescription(path)
+    assert p.glass_catalogs == ("SCHOTT", "HIKARI", "HOYA")  # RPO is not shipped
+    s = p.surfaces
+    assert [x.catalog_glass for x in s] == ["OHARA:L-TIM28", None, "SCHOTT:N-BK7", None]
+    assert p.notes == (
+        "line 18 (surface 1): surfaces[0].material.glass: 'L-TIM28_MOLD' not in SCHOTT, "
+        "HIKARI, HOYA; found as OHARA:L-TIM28 (name without its '_' qualifier)",
+    )
+    # the dispersion is OHARA's formula, not the placeholders 1.5 / 40
+    lens = jb.load_lens(path, jnp.float64)
+    tim28, bk7 = _catalog_formula("ohara", "L-TIM28"), _catalog_formula("schott", "N-BK7")
+    for w in (435.8343, 486.1327, 587.5618, 656.2725, 700.0):
+        n = np.asarray(lens.indices(w))
+        assert n[0] == pytest.approx(tim28(w), abs=1e-12)
+        assert n[2] == pytest.approx(bk7(w), abs=1e-12)
+    assert tim28(587.5618) == pytest.approx(1.689479, abs=1e-5)  # OHARA's stated n_d
+    assert s[0].nd == pytest.approx(tim28(587.5618), abs=1e-12) and s[0].vd == 31.023399
+    # EFL against a hand paraxial trace with the catalog indices
+    c, t = [1 / 20, -1 / 60, 1 / 30, 0.0], [4.0, 1.0, 3.0, 20.0]
+    want = _efl(c, t, [tim28(587.5618), 1.0, bk7(587.5618), 1.0])
+    assert float(jb.paraxial(lens).efl) == pytest.approx(want, rel=1e-12)
+    # ... which the placeholders would have missed by several percent
+    assert abs(_efl(c, t, [1.5, 1.0, 1.5, 1.0]) / want - 1) > 0.05
+
+
+def test_a_glass_found_nowhere_is_an_error_unless_nd_vd_is_asked_for(tmp_path):
+    text = MOLD_EXPORT.replace("L-TIM28_MOLD", "XQ-NOPE_MOLD")
+    path = _write(tmp_path, text, "nope.zmx")
+    with pytest.raises(jb.io.ZemaxError) as e:
+        jb.load_prescription(path)
+    (problem,) = e.value.problems
+    assert problem.startswith(
+        "line 18 (surface 1): surfaces[0].material.glass: unknown glass 'XQ-NOPE_MOLD' in "
+        "catalogs SCHOTT, HIKARI, HOYA, nor in the other shipped catalogs (OHARA, CDGM, SUMITA)"
+    )
+    assert "the nd 1.5 / vd 40.0 beside it are a placeholder" in problem
+    assert str(e.value).startswith(f"1 problem(s) in lens prescription {path}:\n{path}: line 18")
+    # glass_source: nd_vd takes the stated numbers, for a made-up and for a real name alike
+    for t in (text, MOLD_EXPORT):
+        m = jb.io.parse_zmx(t, "x.zmx") | {"glass_source": "nd_vd"}
+        s = jb.parse_prescription(m).surfaces[0]
+        assert (s.nd, s.vd, s.catalog_glass) == (1.5, 40.0, None)

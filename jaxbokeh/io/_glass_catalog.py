@@ -17,11 +17,14 @@ rule that finds anything:
    `N-`, `J-`, `H-`, `K-`, `E-`, `L-`, `M-`, `D-`, ...) is dropped from both the query and
    the catalog names (`LAH66` finds OHARA `S-LAH66` and the older `LAH66`).
 
+Each rule is tried first in the lens's `glass_catalogs` (a Zemax `GCAT`), then in every
+other shipped catalog: a name that is in none of the listed catalogs is still found
+(`'L-TIM28_MOLD' not in SCHOTT, HIKARI, HOYA; found as OHARA:L-TIM28`), with a note.
 When several glasses match, the one closest to the surface's stated n_d (and V_d) wins if
-they are given; otherwise vendors are taken in the lens's `glass_catalogs` order (default
+they are given; otherwise vendors are taken in the `glass_catalogs` order (default
 SCHOTT, OHARA, HOYA, HIKARI, CDGM, SUMITA) and a name still shared inside one vendor is an
-error listing the candidates. A name that matches nothing raises `GlassError` listing the
-closest catalog names.
+error listing the candidates. A name that matches nothing anywhere raises `GlassError`
+listing the closest catalog names.
 """
 
 from __future__ import annotations
@@ -36,7 +39,7 @@ import re
 import yaml
 
 from jaxbokeh.glass._dispersion import NUM_COEFFICIENTS, POWERS
-from jaxbokeh.io._errors import InputError
+from jaxbokeh.io._errors import InputError, show_value
 
 __all__ = [
     "CatalogGlass",
@@ -45,6 +48,7 @@ __all__ = [
     "catalog_names",
     "find_glass",
     "glass_from_file",
+    "is_plain_match",
 ]
 
 VENDORS = ("SCHOTT", "OHARA", "HOYA", "HIKARI", "CDGM", "SUMITA")
@@ -205,6 +209,9 @@ def _distance(g: CatalogGlass, nd: float | None, vd: float | None) -> float:
     return d
 
 
+MAX_NAME = 64  # characters of a glass name (catalog names have at most 16)
+
+
 def find_glass(
     name: str,
     catalogs: tuple[str, ...] | None = None,
@@ -213,21 +220,63 @@ def find_glass(
 ) -> tuple[CatalogGlass, str]:
     """Resolve a glass name (see the module docstring for the rule).
 
-    Returns the glass and a one-line note saying which rule matched. Raises `GlassError`.
+    `catalogs` are searched first; a name found in none of them is looked up, with the same
+    rule, in every other shipped catalog (a Zemax GCAT often omits the vendor of a glass it
+    uses), and the note says so. Returns the glass and a one-line note saying which rule
+    matched. Raises `GlassError`.
     """
-    idx = _index()
     order = tuple(v.upper() for v in (catalogs or VENDORS))
     bad = [v for v in order if v not in VENDORS]
     if bad:
         raise GlassError(f"unknown glass catalog(s) {bad} (known: {', '.join(VENDORS)})")
+    if len(name) > MAX_NAME:
+        raise GlassError(
+            f"glass name of {len(name)} characters is longer than {MAX_NAME} (MAX_NAME; catalog "
+            f"names are short), got {show_value(name)}"
+        )
     query = name.strip()
+    others = tuple(v for v in VENDORS if v not in order)
     if ":" in query:
         vendor, query = (s.strip() for s in query.split(":", 1))
         if vendor.upper() not in VENDORS:
             raise GlassError(
-                f"glass {name!r}: unknown catalog {vendor!r} (known: {', '.join(VENDORS)})"
+                f"glass {show_value(name)}: unknown catalog {show_value(vendor)} "
+                f"(known: {', '.join(VENDORS)})"
             )
-        order = (vendor.upper(),)
+        order, others = (vendor.upper(),), ()
+    found = _match(query, order, others)
+    if found is None:
+        near = _closest(query, order + others)
+        hint = f"; closest: {', '.join(near)}" if near else ""
+        also = f", nor in the other shipped catalogs ({', '.join(others)})" if others else ""
+        raise GlassError(
+            f"unknown glass {show_value(name)} in catalogs {', '.join(order)}{also}{hint}"
+        )
+    hits, rule, widened = found
+    glasses = [glass_from_file(v, n, p) for v, n, p in hits]
+    g = _pick(name, glasses, nd, vd)
+    others_hit = [f"{h.vendor}:{h.name}" for h in glasses if h is not g]
+    if widened:
+        note = (f"{show_value(name)} not in {', '.join(order)}; found as {g.vendor}:{g.name} "
+                f"({rule})")  # fmt: skip
+    else:
+        note = f"{show_value(name)} -> {g.vendor}:{g.name} ({rule})"
+    if others_hit:
+        how = "closest nd/vd" if nd is not None else "catalog order"
+        note += f", chosen over {', '.join(others_hit)} by {how}"
+    return g, note
+
+
+def is_plain_match(note: str) -> bool:
+    """Whether a `find_glass` note says nothing worth keeping: an exact name, found in the
+    listed catalogs, with no tie."""
+    return note.endswith("(exact name)") and " -> " in note
+
+
+def _match(query: str, order: tuple[str, ...], others: tuple[str, ...]):
+    """(hits, rule, widened) of the first rule that finds anything, each rule tried in the
+    listed catalogs and then in the others; None if nothing matches."""
+    idx = _index()
     rules = (
         ("exact name", _normalise, query),
         ("name without its '_' qualifier", _normalise, query.rsplit("_", 1)[0]),
@@ -237,30 +286,24 @@ def find_glass(
         if q == query and key is _normalise and rule != "exact name":
             continue  # no '_' qualifier to drop
         want = key(q)
-        hits = [(v, n, p) for v in order for n, p in idx[v] if key(n) == want]
-        if hits:
-            break
-    else:
-        near = _closest(query, order)
-        hint = f"; closest: {', '.join(near)}" if near else ""
-        raise GlassError(f"unknown glass {name!r} in catalogs {', '.join(order)}{hint}")
-    glasses = [glass_from_file(v, n, p) for v, n, p in hits]
+        for vendors, widened in ((order, False), (others, True)):
+            hits = [(v, n, p) for v in vendors for n, p in idx[v] if key(n) == want]
+            if hits:
+                return hits, rule, widened
+    return None
+
+
+def _pick(name: str, glasses: list[CatalogGlass], nd, vd) -> CatalogGlass:
+    """One of several matches: the closest to the stated nd/vd, else the first vendor's."""
     if len(glasses) == 1:
-        g = glasses[0]
-    elif nd is not None:
-        g = min(glasses, key=lambda g: _distance(g, nd, vd))
-    else:
-        first = [g for g in glasses if g.vendor == glasses[0].vendor]
-        if len(first) > 1:
-            cands = ", ".join(f"{g.vendor}:{g.name}" for g in first)
-            raise GlassError(
-                f"glass {name!r} is ambiguous ({cands}); give the full name, a vendor "
-                f"('VENDOR:NAME') or the surface's nd and vd"
-            )
-        g = first[0]
-    others = [f"{h.vendor}:{h.name}" for h in glasses if h is not g]
-    note = f"{name!r} -> {g.vendor}:{g.name} ({rule})"
-    if others:
-        how = "closest nd/vd" if nd is not None else "catalog order"
-        note += f", chosen over {', '.join(others)} by {how}"
-    return g, note
+        return glasses[0]
+    if nd is not None:
+        return min(glasses, key=lambda g: _distance(g, nd, vd))
+    first = [g for g in glasses if g.vendor == glasses[0].vendor]
+    if len(first) > 1:
+        cands = ", ".join(f"{g.vendor}:{g.name}" for g in first)
+        raise GlassError(
+            f"glass {show_value(name)} is ambiguous ({cands}); give the full name, a vendor "
+            f"('VENDOR:NAME') or the surface's nd and vd"
+        )
+    return first[0]

@@ -51,7 +51,7 @@ _INFO_TOP_KEYS = {
 }
 _SURFACE_KEYS = {"radius", "thickness", "material", "semi_diameter", "conic", "aspheric", "stop"}
 _INFO_SURFACE_KEYS = {"id", "kind", "notes", "thickness_variable", "label", "comment"}
-_MATERIAL_KEYS = {"nd", "vd", "glass", "fallback"}
+_MATERIAL_KEYS = {"nd", "vd", "glass", "fallback", "not_in_catalogs"}
 _INFO_MATERIAL_KEYS = {"nd_vd_origin", "catalog", "notes"}
 _MAX_POWER = 30
 MAX_MAGNITUDE = 1e18  # |number| in a data sheet: its square stays inside float32 (3.4e38)
@@ -60,6 +60,28 @@ MAX_MAGNITUDE = 1e18  # |number| in a data sheet: its square stays inside float3
 class GlassWarning(UserWarning):
     """Glass names that were not used (unknown, or contradicting the stated n_d): the lens
     loaded with the stated n_d/V_d instead (`glass_source: auto`)."""
+
+
+_WARNED: set[str] = set()  # GlassWarning texts already given in this process
+
+
+def _warn_unused_glass(source: str, notes: list[str]) -> None:
+    """One GlassWarning per file (and per set of unused names) per process: names that were
+    not used, so that the stated nd/vd model stands in for them. A data sheet that knows its
+    glass is newer than the catalogs says `not_in_catalogs: true` and gets no warning."""
+    unused = [n for n in notes if n.endswith("using the stated nd/vd")]
+    if not unused:
+        return
+    names = ", ".join(n.split(":", 1)[0] for n in unused)
+    text = (
+        f"{source}: glass name(s) not used at {names}; the stated nd/vd model is used there "
+        f"(see Prescription.notes; mark a glass newer than the catalogs with not_in_catalogs: "
+        f"true; glass_source: catalog makes this an error)"
+    )
+    if text in _WARNED:
+        return
+    _WARNED.add(text)
+    warnings.warn(text, GlassWarning, stacklevel=4)
 
 
 class PrescriptionError(InputError):
@@ -90,6 +112,7 @@ class SurfaceSpec:
     catalog_glass: str | None = None  # 'VENDOR:NAME' it resolved to (None: nd/vd model)
     dispersion: tuple[float, ...] | None = None  # its 15 coefficients (jaxbokeh.glass)
     fallback_nd_vd: bool = False  # nd/vd only for an unresolved name (Zemax GLAS semantics)
+    not_in_catalogs: bool = False  # the sheet says: name not in the catalogs, nd/vd are the data
 
     @property
     def curvature(self) -> float:
@@ -126,9 +149,9 @@ def load_prescription(path: str | pathlib.Path) -> Prescription:
     path = pathlib.Path(path)
     source = str(path)
     if path.suffix.lower() == ".zmx":
-        from jaxbokeh.io._zemax import parse_zmx, read_zmx
+        from jaxbokeh.io._zemax import load_zmx
 
-        return parse_prescription(parse_zmx(read_zmx(path), source), source=source)
+        return load_zmx(path)
     try:
         doc = read_yaml(path, source)
     except YamlError as e:
@@ -202,15 +225,7 @@ def parse_prescription(data: Any, source: str = "<mapping>") -> Prescription:
     name = data.get("name", pathlib.Path(source).stem)
     if problems:
         raise PrescriptionError(source, problems)
-    unused = [n for n in notes if n.endswith("using the stated nd/vd")]
-    if unused:
-        names = ", ".join(n.split(":", 1)[0] for n in unused)
-        warnings.warn(
-            f"{source}: glass name(s) not used at {names}; the stated nd/vd model is used "
-            f"there (see Prescription.notes; glass_source: catalog makes this an error)",
-            GlassWarning,
-            stacklevel=3,
-        )
+    _warn_unused_glass(source, notes)
     meta = {k: data[k] for k in data if k in _INFO_TOP_KEYS}
     return Prescription(
         str(name), tuple(surfaces), source, float(object_index), meta, tuple(notes),
@@ -292,9 +307,10 @@ def _parse_surface(item: Any, path: str, problems: list[str]) -> SurfaceSpec | N
     glass = mat.get("glass") if isinstance(mat, Mapping) else None
     glass = None if glass is None else str(glass)
     fallback = bool(mat.get("fallback", False)) if isinstance(mat, Mapping) else False
+    uncatalogued = isinstance(mat, Mapping) and mat.get("not_in_catalogs") is True
     return SurfaceSpec(
         radius, thickness, nd, vd, sd, conic, aspheric, stop, label, glass,
-        fallback_nd_vd=fallback,
+        fallback_nd_vd=fallback, not_in_catalogs=uncatalogued,
     )  # fmt: skip
 
 
@@ -307,10 +323,12 @@ def _parse_material(m: Any, path: str, problems: list[str]) -> tuple[float, floa
     for key in m:
         if key not in _MATERIAL_KEYS | _INFO_MATERIAL_KEYS:
             problems.append(
-                f"{path}.{key}: unknown material key (allowed: nd, vd, glass, fallback)"
+                f"{path}.{key}: unknown material key "
+                f"(allowed: nd, vd, glass, fallback, not_in_catalogs)"
             )
     if "fallback" in m and not isinstance(m["fallback"], bool):
         problems.append(f"{path}.fallback: expected true or false, got {_show(m['fallback'])}")
+    _check_not_in_catalogs(m, path, problems)
     if "glass" in m and not isinstance(m["glass"], str):
         problems.append(f"{path}.glass: expected a glass name, got {_show(m['glass'])}")
     if "nd" not in m:
@@ -325,6 +343,22 @@ def _parse_material(m: Any, path: str, problems: list[str]) -> tuple[float, floa
     if vd is not None and vd <= 0:
         problems.append(f"{path}.vd: Abbe number must be > 0, got {vd!r}")
     return (nd if nd is not None else 1.0), vd
+
+
+def _check_not_in_catalogs(m: Mapping, path: str, problems: list[str]) -> None:
+    """`not_in_catalogs: true`: the glass name is not in the shipped catalogs and the stated
+    nd/vd are the data (README "Glass"); it needs both, and contradicts `fallback: true`."""
+    if "not_in_catalogs" not in m:
+        return
+    flag, key = m["not_in_catalogs"], f"{path}.not_in_catalogs"
+    if not isinstance(flag, bool):
+        problems.append(f"{key}: expected true or false, got {_show(flag)}")
+    elif flag and ("glass" not in m or "nd" not in m):
+        problems.append(f"{key}: says the stated nd/vd are the data for a glass name: give both "
+                        f"glass and nd, got {_show(dict(m))}")  # fmt: skip
+    elif flag and m.get("fallback") is True:
+        problems.append(f"{key}: contradicts fallback: true (the nd/vd cannot be both the data "
+                        f"and a placeholder); give one of them")  # fmt: skip
 
 
 def _parse_solver(v: Any, problems: list[str]) -> tuple[str, int] | None:
@@ -372,49 +406,84 @@ ND_MISMATCH = 2e-3
 def _resolve_glasses(surfaces, source, catalogs, problems, notes) -> None:
     """Look named glasses up in the catalogs (see README "Glass"); fills n_d/V_d if absent.
 
+    A name not in the listed `catalogs` is looked up in every shipped one (`find_glass`).
     `auto`: the catalog where the name resolves and agrees with a stated n_d, otherwise the
-    n_d/V_d model, with a note; `catalog`: every named glass must resolve and agree;
-    `nd_vd`: names are not looked up.
+    stated n_d/V_d model, with a note; `catalog`: every named glass must resolve and agree;
+    `nd_vd`: names are looked up only where no n_d is stated. Stated numbers marked
+    `fallback: true` (Zemax GLAS) are placeholders, never data: the name must resolve
+    (unless `nd_vd`). `not_in_catalogs: true` says the stated n_d/V_d are the data.
     """
-    from jaxbokeh.io._glass_catalog import GlassError, find_glass
+    from jaxbokeh.io._glass_catalog import GlassError, find_glass, is_plain_match
 
     for i, s in enumerate(surfaces):
         path = f"surfaces[{i}].material.glass"
         stated = not math.isnan(s.nd)
         if s.glass is None or (source == "nd_vd" and stated):
             continue
+        if s.not_in_catalogs:
+            _check_not_in_catalogs_glass(s, path, source, catalogs, problems, notes)
+            continue
+        data = stated and not s.fallback_nd_vd  # placeholders neither win nor break ties
         try:
-            g, how = find_glass(s.glass, catalogs, s.nd if stated else None, s.vd)
+            g, how = find_glass(s.glass, catalogs, s.nd if data else None, s.vd if data else None)
         except GlassError as e:
-            if source == "auto" and stated:
+            if source == "auto" and data:
                 notes.append(f"{path}: {e}; using the stated nd/vd")
+            elif data:
+                problems.append(f"{path}: {e}, got {show_value(s.glass)}")
+            elif stated:  # fallback: true
+                problems.append(
+                    f"{path}: {e}; the nd {s.nd!r} / vd {s.vd!r} beside it are a placeholder "
+                    f"(fallback: true, as in a Zemax GLAS line), not data: give a catalog name, "
+                    f"or glass_source: nd_vd to use them, got {show_value(s.glass)}"
+                )
             else:
-                extra = "" if stated else " (and no nd/vd to fall back on)"
-                problems.append(f"{path}: {e}{extra}, got {s.glass!r}")
+                problems.append(
+                    f"{path}: {e} (and no nd/vd to fall back on), got {show_value(s.glass)}"
+                )
             continue
         nd_cat = float(g.index(587.5618))
-        if s.fallback_nd_vd:  # the name is authoritative; the stated numbers were a fallback
-            stated = False
-        if stated and abs(nd_cat - s.nd) > ND_MISMATCH:
+        if data and abs(nd_cat - s.nd) > ND_MISMATCH:
             msg = (
                 f"{path}: {how} has n_d {nd_cat:.6f}, but the surface states nd {s.nd!r}: "
                 f"a different glass"
             )
             if source == "catalog":
                 problems.append(f"{msg} (qualify the name as 'VENDOR:NAME' or set glass_source: "
-                                f"nd_vd), got {s.glass!r}")  # fmt: skip
+                                f"nd_vd), got {show_value(s.glass)}")  # fmt: skip
             else:
                 notes.append(f"{msg}; using the stated nd/vd")
             continue
         if source == "nd_vd":  # no stated nd: the catalog's n_d and V_d feed the model
             surfaces[i] = dataclasses.replace(s, nd=nd_cat, vd=g.vd)
             continue
-        if not how.endswith("(exact name)"):  # loose spellings and ties are worth a note
+        if not is_plain_match(how):  # loose spellings, other catalogs, ties: worth a note
             notes.append(f"{path}: {how}")
         surfaces[i] = dataclasses.replace(
-            s, nd=s.nd if stated else nd_cat, vd=s.vd if stated else g.vd,
+            s, nd=s.nd if data else nd_cat, vd=s.vd if data else g.vd,
             catalog_glass=f"{g.vendor}:{g.name}", dispersion=g.coefficients,
         )  # fmt: skip
+
+
+def _check_not_in_catalogs_glass(s, path, source, catalogs, problems, notes) -> None:
+    """A surface marked `not_in_catalogs: true` keeps its stated n_d/V_d; a name that does
+    resolve after all is said in a note (the mark is out of date)."""
+    from jaxbokeh.io._glass_catalog import GlassError, find_glass
+
+    if source == "catalog":
+        problems.append(
+            f"{path}: marked not_in_catalogs (its stated nd/vd are the data), but glass_source: "
+            f"catalog takes every glass from a catalog, got {show_value(s.glass)}"
+        )
+        return
+    try:
+        _, how = find_glass(s.glass, catalogs, s.nd, s.vd)
+    except GlassError:
+        return  # as the data sheet says
+    notes.append(
+        f"{path}: marked not_in_catalogs, but {how}; the stated nd/vd are used (drop "
+        f"not_in_catalogs to use the catalog)"
+    )
 
 
 def _parse_aspheric(a: Any, path: str, problems: list[str]) -> dict[int, float]:
@@ -519,6 +588,8 @@ def prescription_to_mapping(p: Prescription) -> dict:
             mat["glass"] = s.glass
             if s.fallback_nd_vd:
                 mat["fallback"] = True
+            if s.not_in_catalogs:
+                mat["not_in_catalogs"] = True
         m["material"] = mat
         m["semi_diameter"] = s.semi_diameter
         m["conic"] = s.conic
