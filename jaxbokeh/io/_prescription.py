@@ -372,7 +372,7 @@ def _parse_solver(v: Any, problems: list[str]) -> tuple[str, int] | None:
         return None
     method, k = v["method"], v.get("iterations", 2)
     bad = False
-    if method not in SOLVERS:
+    if not isinstance(method, str) or method not in SOLVERS:
         problems.append(f"solver.method: unknown solver (known: {', '.join(SOLVERS)}), "
                         f"got {_show(method)}")  # fmt: skip
         bad = True

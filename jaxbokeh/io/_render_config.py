@@ -31,6 +31,7 @@ message with the memory the value would take. Every error reads
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 import pathlib
 
@@ -152,6 +153,20 @@ def _err(path, key, value, why):
     return RenderConfigError(f"{path}: {key}: {show_value(value)}: {why}")
 
 
+def _unknown(path, prefix, key, value, known, see="the README"):
+    """An unknown key: the close known names if any, else all of them (when few)."""
+    text = str(key)
+    name = text if len(text) <= 40 else show_value(text, 40)
+    close = difflib.get_close_matches(text, sorted(known), n=3, cutoff=0.6)
+    if close:
+        hint = f"did you mean {' or '.join(close)}?"
+    elif len(known) <= 12:
+        hint = f"known: {', '.join(sorted(known))}"
+    else:
+        hint = f"{len(known)} known: see {see}"
+    return _err(path, f"{prefix}{name}", value, f"unknown key ({hint})")
+
+
 def _fmt(x) -> str:
     return str(x) if isinstance(x, int) else f"{x:g}"
 
@@ -211,8 +226,7 @@ def _block(path, raw, key):
         raise _err(path, key, block, "expected a mapping")
     unknown = sorted(set(block) - _SUB[key], key=str)
     if unknown:
-        raise _err(path, f"{key}.{unknown[0]}", block[unknown[0]],
-                   f"unknown key (known: {', '.join(sorted(_SUB[key]))})")  # fmt: skip
+        raise _unknown(path, f"{key}.", unknown[0], block[unknown[0]], _SUB[key])
     return block
 
 
@@ -429,8 +443,8 @@ def _grinder(path, raw):
     params = dict(params)
     for key, value in params.items():
         if key not in _GRINDER_PARAMS:
-            raise _err(path, f"grinder.params.{key}", value,
-                       f"unknown key (known: {', '.join(sorted(_GRINDER_PARAMS))})")  # fmt: skip
+            raise _unknown(path, "grinder.params.", key, value, _GRINDER_PARAMS,
+                           "jaxbokeh.grinder.GrinderParams")  # fmt: skip
         if key == "dust_image":  # read by `build_grinder` (`jaxbokeh.io.load_dust_image`)
             if value is not None:
                 params[key] = str(_resolve(path, "grinder.params.dust_image", value))
@@ -468,8 +482,7 @@ def _read(path: pathlib.Path) -> dict:
         raise _err(path, "(top level)", raw, "expected a mapping")
     unknown = sorted(set(raw) - RENDER_KEYS, key=str)
     if unknown:
-        raise _err(path, unknown[0], raw[unknown[0]],
-                   f"unknown key (known: {', '.join(sorted(RENDER_KEYS))})")  # fmt: skip
+        raise _unknown(path, "", unknown[0], raw[unknown[0]], RENDER_KEYS)
     if "lens" not in raw:
         raise _err(path, "lens", None, "missing: the lens file to render")
     return raw
