@@ -32,7 +32,15 @@ import stat
 from jaxbokeh.io._errors import show_value
 from jaxbokeh.io._prescription import PrescriptionError
 
-__all__ = ["ZemaxError", "read_zmx", "parse_zmx", "load_zmx", "MAX_BYTES", "MAX_SURFACES"]
+__all__ = [
+    "ZemaxError",
+    "read_zmx",
+    "decode_zmx",
+    "parse_zmx",
+    "load_zmx",
+    "MAX_BYTES",
+    "MAX_SURFACES",
+]
 
 MAX_BYTES = 16 * 2**20  # a real export is tens of kB
 MAX_SURFACES = 1000
