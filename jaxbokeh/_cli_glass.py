@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import json
+import math
 import sys
+
+WAVELENGTH_MAX_NM = 20000.0  # well beyond the infrared end of the catalog formulas
 
 
 def add_glass_parser(sub) -> None:
@@ -14,7 +17,8 @@ def add_glass_parser(sub) -> None:
         type=float,
         action="append",
         default=None,
-        help="wavelength in nm (repeat for several; default 587.5618, the d-line)",
+        help=f"wavelength in nm, > 0 and at most {WAVELENGTH_MAX_NM:g} (repeat for several; "
+        "default 587.5618, the d-line); outside the formula's own range: a warning",
     )
     g.add_argument("--catalogs", help="comma-separated catalogs to search, in order")
     g.add_argument("--json", action="store_true", help="print JSON (key n)")
@@ -33,12 +37,27 @@ def _cmd_glass(args) -> int:
     except GlassError as e:
         print(f"jaxbokeh: error: {e}", file=sys.stderr)
         return 1
+    from jaxbokeh.io._errors import show_value
+
     waves = args.wavelength_nm or [587.5618]
-    bad = [w for w in waves if not w > 0]
-    if bad:
-        print(f"jaxbokeh: error: --wavelength-nm must be > 0, got {bad[0]!r}", file=sys.stderr)
+    problems = [
+        f"--wavelength-nm must be > 0, got {show_value(w)}"
+        if not w > 0
+        else f"--wavelength-nm must be finite and at most {WAVELENGTH_MAX_NM:g} nm, got {w!r}"
+        for w in waves
+        if not 0 < w <= WAVELENGTH_MAX_NM
+    ]
+    for problem in problems:
+        print(f"jaxbokeh: error: {problem}", file=sys.stderr)
+    if problems:
         return 1
     ns = [float(g.index(w)) for w in waves]
+    for w, n in zip(waves, ns, strict=True):
+        if not (math.isfinite(n) and n > 0):
+            print(f"jaxbokeh: error: {g.vendor}:{g.name} at {w:g} nm: the {g.formula} formula "
+                  f"gives {n!r} (its range is {g.wavelength_range_nm[0]:g}-"
+                  f"{g.wavelength_range_nm[1]:g} nm)", file=sys.stderr)  # fmt: skip
+            return 1
     outside = [w for w in waves if not g.in_range(w)]
     lo, hi = g.wavelength_range_nm
     if outside:

@@ -11,37 +11,58 @@ DEFAULT_RENDER = (
 
 
 def add_render_parser(sub) -> None:
+    from jaxbokeh.io._render_config import RAYS_MAX, RAYS_MIN
+
     r = sub.add_parser("render", help="render a bokeh texture from a YAML config (EXR + PNG)")
     r.add_argument(
         "config", nargs="?", default=str(DEFAULT_RENDER),
         help="render config (default: configs/bokeh/sony_fe55_on_axis.yaml)",
     )  # fmt: skip
-    r.add_argument("--out", default="renders", help="output directory (default ./renders)")
-    r.add_argument("--rays", type=int, default=None, help="entrance grid side N (N^2 rays)")
+    r.add_argument(
+        "--out", default="renders",
+        help="output directory (default ./renders), checked writable before rendering; "
+        "<name>.exr, .png and .json are written atomically, all three or none",
+    )  # fmt: skip
+    r.add_argument(
+        "--rays", type=int, default=None,
+        help=f"entrance grid side N (N^2 rays), {RAYS_MIN}..{RAYS_MAX} (default: the config's)",
+    )  # fmt: skip
     r.add_argument("--x64", action="store_true", help="render in float64 (default float32)")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.set_defaults(func=_cmd_render)
 
 
 def _cmd_render(args) -> int:
+    from jaxbokeh.io._render_config import RAYS_MAX, RAYS_MIN
+
+    if args.rays is not None and not RAYS_MIN <= args.rays <= RAYS_MAX:
+        print(
+            f"jaxbokeh render: --rays must lie in {RAYS_MIN}..{RAYS_MAX}, got {args.rays} "
+            f"({float(args.rays) ** 2:.3g} rays; the limit is {RAYS_MAX**2:.3g})",
+            file=sys.stderr,
+        )
+        return 2
     import jax
 
     if args.x64:
         jax.config.update("jax_enable_x64", True)
     import jax.numpy as jnp
 
-    from jaxbokeh.io._image import ImageError
-    from jaxbokeh.io._render_config import RenderConfigError, load_render_config
-    from jaxbokeh.io._render_run import render_config, setup_render, write_render
+    from jaxbokeh.io import InputError
+    from jaxbokeh.io._render_config import load_render_config
+    from jaxbokeh.io._render_run import output_paths, render_config, setup_render, write_render
 
+    cfg = load_render_config(args.config, rays=args.rays)
+    output_paths(cfg, args.out)  # a writable place inside --out, before any work
     try:
-        cfg = load_render_config(args.config, rays=args.rays)
         setup = setup_render(cfg, jnp.float64 if args.x64 else jnp.float32)
         image, seconds = render_config(setup, progress=False if args.no_progress else None)
-        summary = write_render(setup, image, args.out, seconds)
-    except (RenderConfigError, ImageError, ValueError) as e:
-        print(f"jaxbokeh: error: {e}", file=sys.stderr)
+    except InputError:
+        raise
+    except ValueError as e:  # a check deeper down: still one line, naming the config
+        print(f"jaxbokeh: error: {cfg.path}: {e}", file=sys.stderr)
         return 1
+    summary = write_render(setup, image, args.out, seconds)
     s = summary
     print(
         f"rendered {cfg.name}: {cfg.rays}^2 rays, {s['sensor_pixels'][0]}x{s['sensor_pixels'][1]}"

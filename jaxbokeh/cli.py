@@ -25,10 +25,102 @@ DEFAULT_LENS = (
 )
 
 
+# Limits of the command-line arguments (stated in --help, refused up front)
+GRID_MAX = 4096  # trace --grid N: N^2 rays (16.8 M: about 2.7 GB in float32)
+ITERATIONS_MAX = 64  # false-position evaluations per asphere (as a lens file's solver:)
+DRAW_RAYS_MAX = 1001  # rays per meridional fan in draw
+DPI_RANGE = (10, 1000)  # draw --dpi
+FIGURE_PIXELS_MAX = 100_000_000  # draw: width x height of the PNG
+BYTES_PER_RAY = {False: 160, True: 256}  # measured peak of trace + .npz (float32, float64)
+WAVELENGTH_HELP = "wavelength in nm, 300..2500 (the glass formulas' range; default 587.5618)"
+
+
 def _finite(x) -> float | None:
     """A float for JSON; None for an infinite value (e.g. an image or a pupil at infinity)."""
     x = float(x) + 0.0  # no -0.0
     return x if math.isfinite(x) else None
+
+
+def _gb(n_bytes: float) -> str:
+    return f"{n_bytes / 1e9:.3g} GB"
+
+
+def _usage(command: str, problems: list[str]) -> int:
+    """Print each problem on its own line; exit status 2 (a usage error)."""
+    for problem in problems:
+        print(f"jaxbokeh {command}: {problem}", file=sys.stderr)
+    return 2
+
+
+def _in_range(name: str, value, lo, hi, unit: str = "") -> list[str]:
+    from jaxbokeh.io._errors import show_value
+
+    if value is None or lo <= value <= hi:
+        return []
+    return [f"{name} must lie in {lo:g}..{hi:g}{unit}, got {show_value(value)}"]
+
+
+def _wavelength(value) -> list[str]:
+    from jaxbokeh.io._lens_io import wavelength_problem
+
+    why = wavelength_problem(value)
+    return [f"--wavelength-nm: {why}"] if why else []
+
+
+def _field(value) -> list[str]:
+    from jaxbokeh.io._errors import show_value
+
+    if math.isfinite(value) and abs(value) < 90:
+        return []
+    return [f"--field-deg must be finite and within (-90, 90) deg, got {show_value(value)}"]
+
+
+def _pitch(value) -> list[str]:
+    from jaxbokeh.io._errors import show_value
+
+    if math.isfinite(value) and value > 0:
+        return []
+    return [f"--pixel-pitch-um must be a finite number > 0, got {show_value(value)}"]
+
+
+def _object_distance(value) -> list[str]:
+    from jaxbokeh.io._errors import show_value
+
+    if value > 0:  # nan fails, inf passes
+        return []
+    return [f"--object-distance must be > 0 mm (finite, or inf), got {show_value(value)}"]
+
+
+def _check_indices(lens_path, lens, wavelength_nm) -> None:
+    from jaxbokeh.io import InputError
+    from jaxbokeh.io._lens_io import wavelength_problem
+
+    why = wavelength_problem(wavelength_nm, lens)
+    if why:
+        raise InputError(f"{lens_path}: --wavelength-nm: {why}")
+
+
+def _first_order64(pres, wavelength_nm: float, object_distance: float = math.inf):
+    """(paraxial data as Python floats, indices after each surface, proxy bracket widths)
+    in float64, whatever dtype the trace uses: a lens built under `jax.enable_x64`."""
+    import jax
+
+    try:
+        x64 = jax.enable_x64  # a config context manager (jax >= 0.4.3x)
+    except AttributeError:  # older jax
+        from jax.experimental import enable_x64 as x64
+    with x64(True):
+        import jax.numpy as jnp
+        import numpy as np
+
+        from jaxbokeh.lens import lens_from_prescription, paraxial
+
+        lens = lens_from_prescription(pres, jnp.float64)
+        px = paraxial(lens, wavelength_nm, object_distance)
+        data = {k: float(v) for k, v in vars(px).items()}
+        n_at = np.asarray(lens.indices(wavelength_nm), np.float64)
+        width = np.asarray(lens.proxy_hi - lens.proxy_lo, np.float64)
+    return data, n_at, width
 
 
 def _lens_summary(
@@ -42,18 +134,26 @@ def _lens_summary(
 
     if x64:
         jax.config.update("jax_enable_x64", True)
-    import jax.numpy as jnp
     import numpy as np
 
-    from jaxbokeh.io import load_prescription
-    from jaxbokeh.lens import lens_from_prescription, paraxial
+    from jaxbokeh.io import InputError, load_prescription
+    from jaxbokeh.lens import lens_from_prescription
 
     pres = load_prescription(path)  # read and validated once
-    lens = lens_from_prescription(pres, jnp.float64 if x64 else jnp.float32)
-    px = paraxial(lens, wavelength_nm, object_distance)
-    asph = np.asarray(lens.aspheric)
-    width = np.asarray(lens.proxy_hi - lens.proxy_lo)
-    n_at = np.asarray(lens.indices(wavelength_nm))
+    px, n_at, width = _first_order64(pres, wavelength_nm, object_distance)
+    bad = np.nonzero(~np.isfinite(n_at) | (n_at < 1))[0]
+    if bad.size:
+        i = int(bad[0])
+        raise InputError(
+            f"{path}: --wavelength-nm: {wavelength_nm:g} nm gives index {float(n_at[i])!r} "
+            f"after surfaces[{i}]"
+        )
+    # undefined for an afocal lens (principal points: inf - inf) is null like infinity;
+    # a NaN focal length or pupil is a broken lens, never printed
+    nan = [k for k in ("efl", "bfl", "epd", "total_track") if math.isnan(px[k])]
+    if nan:
+        raise InputError(f"{path}: first-order data not a number: {', '.join(nan)}")
+    asph = np.array([sp.is_aspheric for sp in pres.surfaces], bool)
     media = []
     for i, sp in enumerate(pres.surfaces):
         if sp.nd == 1.0 and sp.glass is None and sp.vd is None:
@@ -63,33 +163,29 @@ def _lens_summary(
             "model": "catalog" if sp.catalog_glass else "nd_vd",
             "nd": sp.nd, "vd": sp.vd, "n": float(n_at[i]),
         })  # fmt: skip
+    tuning = None
+    if tune_pitch_um is not None and asph.any():  # tuned for the trace dtype
+        import jax.numpy as jnp
+
+        tuning = _tuning(lens_from_prescription(pres, jnp.float64 if x64 else jnp.float32),
+                         tune_pitch_um)  # fmt: skip
+    first_order = (
+        "efl", "bfl", "fno", "epd", "entrance_pupil_z", "total_track", "image_distance",
+        "ffl", "front_principal_z", "rear_principal_z", "exit_pupil_z",
+        "exit_pupil_from_last_vertex", "xpd", "object_distance", "paraxial_image_distance",
+        "magnification", "working_fno",
+    )  # fmt: skip
     return {
         "name": pres.name,
         "file": str(path),
-        "surfaces": lens.num_surfaces,
+        "surfaces": len(pres.surfaces),
         "aspheric_surfaces": [int(i) for i in np.nonzero(asph)[0]],
-        "stop_surface": lens.stop,
-        "surface_ids": list(lens.labels),
+        "stop_surface": pres.stop_index,
+        "surface_ids": [x.label or str(i + 1) for i, x in enumerate(pres.surfaces)],
         "wavelength_nm": wavelength_nm,
-        "efl": float(px.efl),
-        "bfl": float(px.bfl),
-        "fno": float(px.fno),
-        "epd": float(px.epd),
-        "entrance_pupil_z": float(px.entrance_pupil_z),
-        "total_track": float(px.total_track),
-        "image_distance": float(px.image_distance),
-        "ffl": _finite(px.ffl),
-        "front_principal_z": _finite(px.front_principal_z),
-        "rear_principal_z": _finite(px.rear_principal_z),
-        "exit_pupil_z": _finite(px.exit_pupil_z),
-        "exit_pupil_from_last_vertex": _finite(px.exit_pupil_from_last_vertex),
-        "xpd": _finite(px.xpd),
-        "object_distance": _finite(px.object_distance),
-        "paraxial_image_distance": _finite(px.paraxial_image_distance),
-        "magnification": _finite(px.magnification),
-        "working_fno": _finite(px.working_fno),
+        **{k: _finite(px[k]) for k in first_order},
         "proxy_bracket_width_mm": {str(int(i)): float(width[i]) for i in np.nonzero(asph)[0]},
-        "tuning": _tuning(lens, tune_pitch_um),
+        "tuning": tuning,
         "glass_source": pres.glass_source,
         "media": media,
         "load_notes": list(pres.notes),
@@ -108,20 +204,18 @@ def _tuning(lens, pitch_um):
 
 
 def _cmd_info(args) -> int:
-    if not args.object_distance > 0:
-        print(
-            f"jaxbokeh info: --object-distance must be > 0 mm (or inf), got {args.object_distance}",
-            file=sys.stderr,
-        )
-        return 2
-    if args.tune and not args.pixel_pitch_um > 0:
-        print(f"jaxbokeh info: --pixel-pitch-um must be > 0, got {args.pixel_pitch_um}",
-              file=sys.stderr)  # fmt: skip
-        return 2
+    problems = _object_distance(args.object_distance) + _wavelength(args.wavelength_nm)
+    if args.tune:
+        problems += _pitch(args.pixel_pitch_um)
+    if problems:
+        return _usage("info", problems)
     pitch = args.pixel_pitch_um if args.tune else None
     s = _lens_summary(args.lens, args.x64, args.wavelength_nm, args.object_distance, pitch)
     if args.json:
-        print(json.dumps(s, indent=2, default=str))
+        from jaxbokeh.io._outputs import strict_json
+
+        # strict JSON: an infinite value (afocal EFL, pupil at infinity) is null, never NaN
+        print(json.dumps(strict_json(s), indent=2, default=str, allow_nan=False))
         return 0
     print(f"{s['name']}  ({s['file']})")
     print(
@@ -129,11 +223,11 @@ def _cmd_info(args) -> int:
         f"aspheric surfaces{s['aspheric_surfaces']} (0-based indices)"
     )
     print(
-        f"  at {s['wavelength_nm']} nm:  EFL {s['efl']:.4f} mm   BFL {s['bfl']:.4f} mm   "
-        f"F/{s['fno']:.3f}"
+        f"  at {s['wavelength_nm']} nm:  EFL {_mm(s['efl'])}   BFL {_mm(s['bfl'])}   "
+        f"F/{_num(s['fno'], '.3f')}{'  (afocal)' if s['efl'] is None else ''}"
     )
-    print(f"  entrance pupil: diameter {s['epd']:.4f} mm at z = {s['entrance_pupil_z']:.4f} mm")
-    print(f"  total track {s['total_track']:.4f} mm, image distance {s['image_distance']:.4f} mm")
+    print(f"  entrance pupil: diameter {_mm(s['epd'])} at z = {_mm(s['entrance_pupil_z'])}")
+    print(f"  total track {_mm(s['total_track'])}, image distance {_mm(s['image_distance'])}")
     _print_first_order(s)
     ref = s["reference"] if isinstance(s["reference"], dict) else {}
     stated = []
@@ -170,6 +264,10 @@ def _cmd_info(args) -> int:
     for n in s["load_notes"]:
         print(f"  note: {n}")
     return 0
+
+
+def _num(x, spec: str) -> str:
+    return "inf" if x is None else format(x, spec)
 
 
 def _mm(x) -> str:
@@ -212,18 +310,37 @@ def _tune_line(report, seconds: float) -> str:
     )
 
 
-def _cmd_trace(args) -> int:
+def _trace_problems(args) -> list[str]:
+    from jaxbokeh.io._errors import show_value
+
+    problems = []
     if (args.rays is None) == (args.grid is None):
-        print("jaxbokeh trace: give exactly one of --rays FILE or --grid N", file=sys.stderr)
-        return 2
-    if args.grid is not None and args.grid < 1:
-        print(f"jaxbokeh trace: --grid must be >= 1, got {args.grid}", file=sys.stderr)
-        return 2
-    out = pathlib.Path(args.out)
-    if out.suffix.lower() != ".npz":
+        problems.append("give exactly one of --rays FILE or --grid N")
+    if args.grid is not None and not 1 <= args.grid <= GRID_MAX:
+        need = args.grid**2 * BYTES_PER_RAY[args.x64]
+        top = GRID_MAX**2 * BYTES_PER_RAY[args.x64]
+        problems.append(
+            f"--grid must lie in 1..{GRID_MAX}, got {args.grid}"
+            + (f" ({args.grid**2:.3g} rays, about {_gb(need)}; the limit is about {_gb(top)})"
+               if args.grid > GRID_MAX else "")
+        )  # fmt: skip
+    if args.iterations is not None and not 0 <= args.iterations <= ITERATIONS_MAX:
+        problems.append(f"--iterations must lie in 0..{ITERATIONS_MAX}, got {args.iterations}")
+    problems += _wavelength(args.wavelength_nm) + _field(args.field_deg)
+    problems += _pitch(args.pixel_pitch_um)
+    if pathlib.Path(args.out).suffix.lower() != ".npz":
         # np.savez would silently append '.npz' to any other name
-        print(f"jaxbokeh trace: --out must name a .npz file, got {args.out!r}", file=sys.stderr)
-        return 2
+        problems.append(f"--out must name a .npz file, got {show_value(args.out)}")
+    return problems
+
+
+def _cmd_trace(args) -> int:
+    problems = _trace_problems(args)
+    if problems:
+        return _usage("trace", problems)
+    from jaxbokeh.io._outputs import atomic_paths, check_output_file
+
+    out = check_output_file(args.out, "--out")  # before any work
     from jaxbokeh._parallel import use_cpu_cores
 
     use_cpu_cores()  # one host device per core (no effect once JAX has started)
@@ -234,25 +351,33 @@ def _cmd_trace(args) -> int:
     import jax.numpy as jnp
     import numpy as np
 
-    from jaxbokeh.io import load_prescription, load_rays
-    from jaxbokeh.lens import focus_at_infinity, lens_from_prescription
+    from jaxbokeh.io import InputError, load_prescription, load_rays
+    from jaxbokeh.io._lens_io import MAX_RAYS
+    from jaxbokeh.lens import lens_from_prescription
     from jaxbokeh.solvers import make_solver
     from jaxbokeh.trace import Rays, collimated_grid, status, trace
 
     dtype = jnp.float64 if args.x64 else jnp.float32
     pres = load_prescription(args.lens)
-    lens = lens_from_prescription(pres, dtype)
-    if args.focus:
-        lens = focus_at_infinity(lens, args.wavelength_nm)
     if args.rays is not None:
-        o, d = load_rays(args.rays)
+        o, d = load_rays(args.rays, max_rays=MAX_RAYS)
+    lens = lens_from_prescription(pres, dtype)
+    _check_indices(args.lens, lens, args.wavelength_nm)
+    image_z = sum(sp.thickness for sp in pres.surfaces)  # float64 (the data sheet's values)
+    if args.focus:
+        px, _, _ = _first_order64(pres, args.wavelength_nm)
+        if not math.isfinite(px["bfl"]):
+            raise InputError(
+                f"{args.lens}: --focus: the paraxial focus is at infinity (EFL "
+                f"{px['efl']:g} mm, an afocal lens): there is no image plane to move to"
+            )
+        lens = lens.with_image_distance(jnp.asarray(px["bfl"], dtype))
+        image_z += px["bfl"] - pres.surfaces[-1].thickness
+    if args.rays is not None:
         rays = Rays(o, d, args.wavelength_nm, dtype=dtype)
     else:
         rays = collimated_grid(lens, args.grid, args.field_deg, args.wavelength_nm, dtype=dtype)
     solver = None  # the tracer's per-dtype default
-    if args.iterations is not None and args.iterations < 0:
-        print(f"jaxbokeh trace: --iterations must be >= 0, got {args.iterations}", file=sys.stderr)
-        return 2
     name = "illinois" if args.illinois else args.solver
     if args.iterations is not None or name is not None:
         iterations = args.iterations if args.iterations is not None else (4 if args.x64 else 2)
@@ -263,10 +388,6 @@ def _cmd_trace(args) -> int:
     elif not args.no_tune and bool(np.any(np.asarray(lens.aspheric))):
         from jaxbokeh.trace import tune_lens
 
-        if not args.pixel_pitch_um > 0:
-            print(f"jaxbokeh trace: --pixel-pitch-um must be > 0, got {args.pixel_pitch_um}",
-                  file=sys.stderr)  # fmt: skip
-            return 2
         t_tune = time.perf_counter()
         lens, report = tune_lens(lens, pixel_pitch_mm=args.pixel_pitch_um * 1e-3)
         print(_tune_line(report, time.perf_counter() - t_tune))
@@ -274,34 +395,40 @@ def _cmd_trace(args) -> int:
     res = trace(lens, rays, solver)
     res.positions.block_until_ready()
     elapsed = time.perf_counter() - t0
-    try:
-        out.parent.mkdir(parents=True, exist_ok=True)
+    code = np.asarray(res.status)
+    positions = np.asarray(res.positions)
+    ok = code == 0
+    lost = ok & ~np.all(np.isfinite(positions), axis=1)
+    if lost.any():  # an overflow in the trace dtype: never written as a result
+        first = int(np.nonzero(lost)[0][0])
+        raise InputError(
+            f"{args.lens}: {int(lost.sum())} ray(s) reach the image with non-finite positions "
+            f"in {np.dtype(dtype).name} (first: ray {first}); the lens or ray values overflow "
+            f"it (try --x64)"
+        )
+    with atomic_paths(out) as tmp:
         np.savez(
-            out,
-            positions=np.asarray(res.positions),
+            tmp,
+            positions=positions,
             directions=np.asarray(res.directions),
-            status=np.asarray(res.status),
+            status=code,
             surface=np.asarray(res.surface),
             optical_path=np.asarray(res.optical_path),
             origins=np.asarray(rays.origins),
             input_directions=np.asarray(rays.directions),
         )
-    except OSError as e:
-        print(f"jaxbokeh: error: cannot write {out}: {e.strerror or e}", file=sys.stderr)
-        return 1
-    counts = np.bincount(np.asarray(res.status), minlength=len(status.NAMES))
+    counts = np.bincount(code, minlength=len(status.NAMES))
     summary = ", ".join(f"{status.NAMES[i]} {int(c)}" for i, c in enumerate(counts) if c)
     print(
         f"traced {rays.count} rays through {lens.num_surfaces} surfaces in {elapsed:.3f} s "
         f"(incl. compilation): {summary}; wrote {out}"
     )
-    ok = np.asarray(res.status) == 0
     if ok.any():
-        xy = np.asarray(res.positions, np.float64)[ok, :2]
+        xy = positions.astype(np.float64)[ok, :2]
         centroid = xy.mean(0)
         rms = np.sqrt(np.mean(np.sum((xy - centroid) ** 2, 1)))
         print(
-            f"  image plane z = {float(lens.image_z):.4f} mm: centroid ({centroid[0]:.5f}, "
+            f"  image plane z = {image_z:.4f} mm: centroid ({centroid[0]:.5f}, "
             f"{centroid[1]:.5f}) mm, RMS spot radius {rms * 1e3:.3f} um over {int(ok.sum())} rays"
         )
     return 0
@@ -320,38 +447,63 @@ def _parse_fields(text: str) -> tuple[float, ...]:
 
 
 def _cmd_draw(args) -> int:
-    out = pathlib.Path(args.out)
-    if out.suffix.lower() != ".png":
-        print(f"jaxbokeh draw: -o must name a .png file, got {args.out!r}", file=sys.stderr)
-        return 2
-    if args.rays < 1:
-        print(f"jaxbokeh draw: --rays must be >= 1, got {args.rays}", file=sys.stderr)
-        return 2
+    from jaxbokeh.io._errors import show_value
+
+    problems = []
+    if pathlib.Path(args.out).suffix.lower() != ".png":
+        problems.append(f"-o must name a .png file, got {show_value(args.out)}")
+    if not 1 <= args.rays <= DRAW_RAYS_MAX:
+        problems.append(f"--rays must be >= 1 and at most {DRAW_RAYS_MAX}, got {args.rays}")
+    problems += _in_range("--dpi", args.dpi, *DPI_RANGE)
+    if problems:
+        return _usage("draw", problems)
+    from jaxbokeh.io._outputs import atomic_paths, check_output_file
+
+    out = check_output_file(args.out, "-o")  # before any work
     import jax
 
     if args.x64:
         jax.config.update("jax_enable_x64", True)
     import jax.numpy as jnp
 
-    from jaxbokeh.io import load_lens
+    from jaxbokeh.io import InputError, load_prescription
     from jaxbokeh.io._plot import MatplotlibMissing, lens_figure
+    from jaxbokeh.lens import lens_from_prescription
     from jaxbokeh.trace import focus
 
-    lens = load_lens(args.lens, jnp.float64 if args.x64 else jnp.float32)
+    dtype = jnp.float64 if args.x64 else jnp.float32
+    pres = load_prescription(args.lens)
+    lens = lens_from_prescription(pres, dtype)
+    image_distance = pres.surfaces[-1].thickness
     if args.focus != "none":
-        lens = focus(lens, method=args.focus)
+        px, _, _ = _first_order64(pres, 587.5618)
+        if not math.isfinite(px["bfl"]):
+            raise InputError(
+                f"{args.lens}: --focus {args.focus}: the paraxial focus is at infinity (EFL "
+                f"{px['efl']:g} mm, an afocal lens); use --focus none"
+            )
+        if args.focus == "paraxial":  # the float64 BFL
+            image_distance = px["bfl"]
+            lens = lens.with_image_distance(jnp.asarray(image_distance, dtype))
+        else:
+            lens = focus(lens, method=args.focus)
+            image_distance = float(lens.thickness[-1])
+            if not math.isfinite(image_distance):
+                raise InputError(f"{args.lens}: --focus rms: no finite best focus found")
     try:
         fig = lens_figure(lens, args.fields, n_rays=args.rays)
     except MatplotlibMissing as e:
         print(f"jaxbokeh: error: {e}", file=sys.stderr)
         return 1
-    try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(out, dpi=args.dpi, bbox_inches="tight")
-    except OSError as e:
-        print(f"jaxbokeh: error: cannot write {out}: {e.strerror or e}", file=sys.stderr)
-        return 1
-    print(f"wrote {out} (image plane {float(lens.thickness[-1]):.4f} mm after the last vertex)")
+    width, height = (float(v) * args.dpi for v in fig.get_size_inches())
+    if width * height > FIGURE_PIXELS_MAX:
+        raise InputError(
+            f"{out}: --dpi {args.dpi}: the figure would be {width:.0f} x {height:.0f} pixels; "
+            f"the limit is {FIGURE_PIXELS_MAX / 1e6:g} megapixels"
+        )
+    with atomic_paths(out) as tmp:
+        fig.savefig(tmp, dpi=args.dpi, bbox_inches="tight", format="png")
+    print(f"wrote {out} (image plane {image_distance:.4f} mm after the last vertex)")
     return 0
 
 
@@ -359,16 +511,18 @@ def _cmd_convert(args) -> int:
     import yaml
 
     from jaxbokeh.io import load_prescription, prescription_to_mapping
+    from jaxbokeh.io._errors import show_value
+    from jaxbokeh.io._outputs import atomic_paths, check_output_file
 
-    out = pathlib.Path(args.out)
-    if out.suffix.lower() not in (".yaml", ".yml"):
-        print(f"jaxbokeh convert: OUT must be a .yaml file, got {args.out!r}", file=sys.stderr)
-        return 2
+    if pathlib.Path(args.out).suffix.lower() not in (".yaml", ".yml"):
+        return _usage("convert", [f"OUT must be a .yaml file, got {show_value(args.out)}"])
+    out = check_output_file(args.out, "OUT")  # before reading the lens
     pres = load_prescription(args.lens)
     data = prescription_to_mapping(pres)
     data["source"] = {"converted_from": str(args.lens)}
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(yaml.safe_dump(data, sort_keys=False, allow_unicode=True))
+    text = yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
+    with atomic_paths(out) as tmp:
+        tmp.write_text(text, encoding="utf-8")
     print(f"wrote {out} ({len(pres.surfaces)} surfaces)")
     return 0
 
@@ -381,42 +535,63 @@ def _parser() -> argparse.ArgumentParser:
         "lens", nargs="?", default=str(DEFAULT_LENS), help="lens file: YAML or Zemax .zmx"
     )
     info.add_argument(
-        "--json", action="store_true", help="print JSON (keys efl, bfl, fno, ... in mm)"
-    )
-    info.add_argument("--x64", action="store_true", help="compute in float64")
-    info.add_argument("--wavelength-nm", type=float, default=587.5618)
+        "--json", action="store_true",
+        help="print strict JSON (keys efl, bfl, fno, ... in mm; an infinite value is null)",
+    )  # fmt: skip
+    info.add_argument(
+        "--x64", action="store_true",
+        help="tune (--tune) for float64 traces; first-order data is always float64",
+    )  # fmt: skip
+    info.add_argument("--wavelength-nm", type=float, default=587.5618, help=WAVELENGTH_HELP)
     info.add_argument(
         "--object-distance",
         type=float,
         default=math.inf,
         metavar="MM",
-        help="object distance before the first vertex in mm (default inf)",
+        help="object distance before the first vertex in mm: > 0, or inf (default)",
     )
     info.add_argument(
         "--tune",
         action="store_true",
         help="also choose each asphere's iteration count for 1/1000 of the pixel pitch",
     )
-    info.add_argument("--pixel-pitch-um", type=float, default=4.0)
+    info.add_argument(
+        "--pixel-pitch-um", type=float, default=4.0, help="sensor pixel pitch, > 0 (default 4.0)"
+    )
     info.set_defaults(func=_cmd_info)
     tr = sub.add_parser("trace", help="trace rays to the image plane and save them (.npz)")
     tr.add_argument("lens", help="lens file: YAML or Zemax .zmx")
-    tr.add_argument("--rays", help=".npz (origins, directions) or .csv (x,y,z,dx,dy,dz) in mm")
     tr.add_argument(
-        "--grid", type=int, help="N: an N x N collimated beam filling the entrance pupil"
+        "--rays",
+        help=".npz (origins, directions) or .csv (x,y,z,dx,dy,dz) in mm: at most "
+        f"{GRID_MAX}^2 rows, every |value| <= 1e6",
     )
-    tr.add_argument("--field-deg", type=float, default=0.0, help="field angle of --grid (degrees)")
-    tr.add_argument("--out", required=True, help="output .npz: positions, directions, status, ...")
+    tr.add_argument(
+        "--grid", type=int,
+        help=f"N: an N x N collimated beam filling the entrance pupil, 1 <= N <= {GRID_MAX} "
+        "(about 160 bytes a ray in float32, 256 with --x64)",
+    )  # fmt: skip
+    tr.add_argument(
+        "--field-deg", type=float, default=0.0,
+        help="field angle of --grid in degrees, within (-90, 90) (default 0)",
+    )  # fmt: skip
+    tr.add_argument(
+        "--out", required=True,
+        help="output .npz: positions, directions, status, ... (checked writable first, "
+        "written atomically)",
+    )  # fmt: skip
     tr.add_argument("--x64", action="store_true", help="trace in float64 (default float32)")
-    tr.add_argument("--wavelength-nm", type=float, default=587.5618)
+    tr.add_argument("--wavelength-nm", type=float, default=587.5618, help=WAVELENGTH_HELP)
     tr.add_argument(
-        "--focus", action="store_true", help="move the image plane to the paraxial focus"
-    )
+        "--focus", action="store_true",
+        help="move the image plane to the paraxial focus (float64; an afocal lens is an error)",
+    )  # fmt: skip
     tr.add_argument(
         "--iterations",
         type=int,
         default=None,
-        help="false-position evaluations per asphere (default 2 in float32, 4 with --x64)",
+        help=f"false-position evaluations per asphere, 0..{ITERATIONS_MAX} (default 2 in "
+        "float32, 4 with --x64)",
     )
     from jaxbokeh.solvers import SOLVERS
 
@@ -431,7 +606,7 @@ def _parser() -> argparse.ArgumentParser:
         "--pixel-pitch-um",
         type=float,
         default=4.0,
-        help="sensor pixel pitch; without --solver/--iterations each asphere's iteration "
+        help="sensor pixel pitch, > 0; without --solver/--iterations each asphere's iteration "
         "count is chosen for 1/1000 of it at the image (default 4.0)",
     )
     tr.add_argument(
@@ -440,7 +615,7 @@ def _parser() -> argparse.ArgumentParser:
     tr.set_defaults(func=_cmd_trace)
     dr = sub.add_parser("draw", help="lens cross-section with meridional ray fans (.png)")
     dr.add_argument("lens", help="lens file: YAML or Zemax .zmx")
-    dr.add_argument("-o", "--out", required=True, help="output .png")
+    dr.add_argument("-o", "--out", required=True, help="output .png (written atomically)")
     dr.add_argument(
         "--fields",
         type=_parse_fields,
@@ -448,7 +623,10 @@ def _parser() -> argparse.ArgumentParser:
         help="field angles in degrees, e.g. 0,10,20 (default: 0, 1/2 and 1 x a paraxial "
         "estimate of the half field from the clear apertures)",
     )
-    dr.add_argument("--rays", type=int, default=11, help="rays per meridional fan")
+    dr.add_argument(
+        "--rays", type=int, default=11,
+        help=f"rays per meridional fan, 1..{DRAW_RAYS_MAX} (default 11)",
+    )  # fmt: skip
     dr.add_argument("--x64", action="store_true", help="trace in float64 (default float32)")
     dr.add_argument(
         "--focus",
@@ -457,11 +635,15 @@ def _parser() -> argparse.ArgumentParser:
         help="image plane at the paraxial or best-RMS focus (object at infinity), or none: "
         "the data sheet's image distance (default paraxial)",
     )
-    dr.add_argument("--dpi", type=int, default=130)
+    dr.add_argument(
+        "--dpi", type=int, default=130,
+        help=f"{DPI_RANGE[0]}..{DPI_RANGE[1]}, and at most {FIGURE_PIXELS_MAX // 10**6} "
+        "megapixels in all (default 130)",
+    )  # fmt: skip
     dr.set_defaults(func=_cmd_draw)
     cv = sub.add_parser("convert", help="write a lens (.zmx or .yaml) as our YAML data sheet")
     cv.add_argument("lens", help="input lens: Zemax .zmx (UTF-16 or UTF-8) or YAML")
-    cv.add_argument("out", help="output .yaml")
+    cv.add_argument("out", help="output .yaml (checked writable first, written atomically)")
     cv.set_defaults(func=_cmd_convert)
     from jaxbokeh._cli_glass import add_glass_parser
 

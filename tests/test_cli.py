@@ -13,6 +13,7 @@ import os
 import pathlib
 import subprocess
 import sys
+import types
 
 import jax.numpy as jnp
 import numpy as np
@@ -81,11 +82,9 @@ def test_info_json_matches_paraxial(capsys, lens_path):
     s = _info(capsys, lens_path)
     for key in ("efl", "bfl", "fno"):
         assert isinstance(s[key], float) and np.isfinite(s[key]) and s[key] > 0
-    px32 = jaxbokeh.paraxial(jaxbokeh.load_lens(lens_path, jnp.float32))  # the default
-    px64 = jaxbokeh.paraxial(jaxbokeh.load_lens(lens_path, jnp.float64))
+    px64 = jaxbokeh.paraxial(jaxbokeh.load_lens(lens_path, jnp.float64))  # always float64
     for key in ("efl", "bfl", "fno", "epd", "entrance_pupil_z", "total_track"):
-        assert s[key] == pytest.approx(float(getattr(px32, key)), rel=1e-6), key
-        assert s[key] == pytest.approx(float(getattr(px64, key)), rel=1e-4, abs=1e-4), key
+        assert s[key] == pytest.approx(float(getattr(px64, key)), rel=1e-12, abs=1e-12), key
     p = jaxbokeh.load_prescription(lens_path)
     assert s["name"] == p.name and s["file"] == str(lens_path)
     assert s["surfaces"] == len(p.surfaces) and s["stop_surface"] == p.stop_index
@@ -232,7 +231,6 @@ def test_trace_x64(capsys, tmp_path):
 
 
 def test_draw_writes_a_png(capsys, tmp_path):
-    pytest.importorskip("matplotlib", reason="draw needs matplotlib (the dev extra)")
     out = tmp_path / "sub" / "lens.png"
     lens = LENSES / "planoconvex_hyperboloid.yaml"
     assert main(["draw", str(lens), "-o", str(out), "--fields", "0,3", "--rays", "5"]) == 0
@@ -333,7 +331,7 @@ def test_bad_rays_file(capsys, tmp_path):
     [
         ([], "give exactly one of --rays FILE or --grid N"),
         (["--grid", "4", "--rays", "r.npz"], "give exactly one of --rays FILE or --grid N"),
-        (["--grid", "0"], "--grid must be >= 1, got 0"),
+        (["--grid", "0"], "--grid must lie in 1..4096, got 0"),
     ],
     ids=["neither", "both", "empty-grid"],
 )
@@ -376,6 +374,245 @@ def test_console_script():
     )
     assert good.returncode == 0, good.stderr
     s = json.loads(good.stdout)
-    px = jaxbokeh.paraxial(jaxbokeh.load_lens(ASPHERIC, jnp.float32))
+    # a process without x64: first-order data is still float64 (jax.enable_x64 inside)
+    px = jaxbokeh.paraxial(jaxbokeh.load_lens(ASPHERIC, jnp.float64))
     for key in ("efl", "bfl", "fno"):
-        assert s[key] == pytest.approx(float(getattr(px, key)), rel=1e-6)
+        assert s[key] == pytest.approx(float(getattr(px, key)), rel=1e-12)
+
+
+# ----------------------------------------------------------------------------------------
+# arguments checked up front: limits stated in --help, one line per problem, nothing written
+
+
+PLATE = """\
+name: plate
+units: mm
+surfaces:
+  - {id: '1', radius: null, thickness: 5.0, material: {nd: 1.5168, vd: 64.17},
+     semi_diameter: 10.0, stop: true}
+  - {id: '2', radius: null, thickness: 20.0, material: null, semi_diameter: 10.0}
+"""
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [
+        (["--grid", "100000"], "got 100000 (1e+10 rays, about 1.6e+03 GB"),
+        (["--grid", "4", "--iterations", "65"], "--iterations must lie in 0..64, got 65"),
+        (["--grid", "4", "--iterations", "-1"], "--iterations must lie in 0..64, got -1"),
+        (["--grid", "4", "--wavelength-nm", "0"], "expected a wavelength in 300..2500 nm, got 0.0"),
+        (["--grid", "4", "--wavelength-nm", "nan"], "in 300..2500 nm, got nan"),
+        (["--grid", "4", "--wavelength-nm", "-500"], "in 300..2500 nm, got -500.0"),
+        (["--grid", "4", "--wavelength-nm", "inf"], "in 300..2500 nm, got inf"),
+        (["--grid", "4", "--field-deg", "nan"], "--field-deg must be finite and within (-90, 90)"),
+        (["--grid", "4", "--field-deg", "90"], "--field-deg must be finite and within (-90, 90)"),
+        (["--grid", "4", "--pixel-pitch-um", "inf"], "--pixel-pitch-um must be a finite"),
+        (["--grid", "4", "--pixel-pitch-um", "0"], "--pixel-pitch-um must be a finite number > 0"),
+    ],
+)
+def test_trace_argument_limits(capsys, tmp_path, args, fragment):
+    out = tmp_path / "o.npz"
+    assert main(["trace", str(SPHERICAL), "--out", str(out), *args]) == 2
+    out_text, err = capsys.readouterr()
+    assert fragment in err and err.count("\n") == 1 and out_text == ""
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_every_problem_on_its_own_line(capsys, tmp_path):
+    args = ["--grid", "5000", "--iterations", "99", "--wavelength-nm", "nan", "--field-deg", "95"]
+    assert main(["trace", str(SPHERICAL), "--out", str(tmp_path / "o.txt"), *args]) == 2
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 5 and all(line.startswith("jaxbokeh trace: ") for line in lines)
+    assert "the limit is about 2.68 GB" in lines[0]
+
+
+@pytest.mark.parametrize(
+    ("command", "args", "fragment"),
+    [
+        ("info", ["--wavelength-nm", "nan"], "--wavelength-nm: expected a wavelength in 300..2500"),
+        ("info", ["--object-distance=-inf"], "--object-distance must be > 0 mm"),
+        ("info", ["--tune", "--pixel-pitch-um", "nan"], "--pixel-pitch-um must be a finite number"),
+        ("draw", ["-o", "x.png", "--rays", "1002"], "--rays must be >= 1 and at most 1001"),
+        ("draw", ["-o", "x.png", "--dpi", "100000"], "--dpi must lie in 10..1000, got 100000"),
+        ("draw", ["-o", "x.png", "--dpi", "5"], "--dpi must lie in 10..1000, got 5"),
+        ("render", ["--rays", "100000"], "--rays must lie in 8..4096, got 100000 (1e+10 rays"),
+    ],
+)
+def test_other_argument_limits(capsys, tmp_path, monkeypatch, command, args, fragment):
+    monkeypatch.chdir(tmp_path)
+    lens = [] if command == "render" else [str(SPHERICAL)]
+    assert main([command, *lens, *args]) == 2
+    err = capsys.readouterr().err
+    assert err == f"jaxbokeh {command}: " + err.split(": ", 1)[1] and fragment in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_limits_are_stated_in_help(capsys):
+    from jaxbokeh.io._lens_io import WAVELENGTH_RANGE_NM
+
+    helps = {}
+    for command in ("trace", "draw", "render", "info"):
+        with pytest.raises(SystemExit):
+            main([command, "--help"])
+        helps[command] = " ".join(capsys.readouterr().out.split())
+    assert "1 <= N <= 4096" in helps["trace"] and "0..64" in helps["trace"]
+    assert "(-90, 90)" in helps["trace"] and "4096^2 rows" in helps["trace"]
+    lo, hi = WAVELENGTH_RANGE_NM
+    assert f"{lo:g}..{hi:g}" in helps["trace"] and f"{lo:g}..{hi:g}" in helps["info"]
+    assert "1..1001" in helps["draw"] and "10..1000" in helps["draw"]
+    assert "8..4096" in helps["render"]
+
+
+def test_glass_wavelength_checks(capsys):
+    for value in ("inf", "nan", "1e6"):
+        assert main(["glass", "N-BK7", "--wavelength-nm", value]) == 1
+        err = capsys.readouterr().err
+        assert err.startswith("jaxbokeh: error: --wavelength-nm must be") and err.count("\n") == 1
+
+
+def test_wavelength_giving_an_impossible_index_is_refused():
+    from jaxbokeh.io._lens_io import wavelength_problem
+
+    lens = jaxbokeh.load_lens(LENSES / "pentax_dfa50_f1.4_US20190250367_ex1.yaml", jnp.float64)
+    assert wavelength_problem(587.5618, lens) is None
+    assert wavelength_problem(299.0) == "expected a wavelength in 300..2500 nm, got 299.0"
+    # at 200 nm (outside the range) this lens's catalog formulas give an index under 1
+    assert float(jnp.min(lens.indices(200.0))) < 1
+    fake = types.SimpleNamespace(indices=lambda w: np.array([1.5, 0.5, np.nan]))
+    why = wavelength_problem(500.0, fake)
+    assert why == "500 nm gives index 0.5 after surfaces[1] (outside its glass formula's range)"
+
+
+# ----------------------------------------------------------------------------------------
+# first-order data: float64 always, strict JSON, afocal lenses
+
+
+def test_info_json_is_float64_without_x64(capsys):
+    s = _info(capsys, ASPHERIC)
+    px64 = jaxbokeh.paraxial(jaxbokeh.load_lens(ASPHERIC, jnp.float64))
+    px32 = jaxbokeh.paraxial(jaxbokeh.load_lens(ASPHERIC, jnp.float32))
+    for key in ("efl", "bfl", "fno", "epd", "xpd", "exit_pupil_z", "front_principal_z"):
+        assert s[key] == pytest.approx(float(getattr(px64, key)), rel=1e-12, abs=1e-12), key
+    # the float32 numbers the command used to print are measurably different
+    assert abs(float(px32.efl) - s["efl"]) > 1e-9 * s["efl"]
+
+
+def test_info_afocal_plate_is_strict_json(capsys, tmp_path):
+    plate = tmp_path / "plate.yaml"
+    plate.write_text(PLATE)
+    assert main(["info", str(plate), "--json"]) == 0
+    text = capsys.readouterr().out
+    assert "NaN" not in text and "Infinity" not in text
+    s = json.loads(text)
+    assert s["efl"] is None and s["bfl"] is None and s["fno"] is None
+    assert s["epd"] == 20.0 and s["total_track"] == 25.0
+    assert main(["info", str(plate)]) == 0
+    out = capsys.readouterr().out
+    assert "EFL inf   BFL inf   F/inf  (afocal)" in out and "nan" not in out.lower()
+
+
+def test_focus_on_an_afocal_lens_is_an_error(capsys, tmp_path):
+    plate = tmp_path / "plate.yaml"
+    plate.write_text(PLATE)
+    out = tmp_path / "o.npz"
+    assert main(["trace", str(plate), "--grid", "4", "--focus", "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert f"jaxbokeh: error: {plate}: --focus: the paraxial focus is at infinity" in err
+    assert err.count("\n") == 1 and not out.exists()
+    for method in ("paraxial", "rms"):
+        assert main(["draw", str(plate), "-o", str(tmp_path / "p.png"), "--focus", method]) == 1
+        err = capsys.readouterr().err
+        assert f"{plate}: --focus {method}: the paraxial focus is at infinity" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["plate.yaml"]
+
+
+def test_trace_focus_is_the_float64_bfl(capsys, tmp_path):
+    _, stdout = _trace(capsys, ASPHERIC, tmp_path / "f.npz", "--grid", "4", "--focus")
+    p = jaxbokeh.load_prescription(ASPHERIC)
+    bfl = float(jaxbokeh.paraxial(jaxbokeh.load_lens(ASPHERIC, jnp.float64)).bfl)
+    z = sum(s.thickness for s in p.surfaces[:-1]) + bfl
+    assert f"image plane z = {z:.4f} mm" in stdout
+
+
+# ----------------------------------------------------------------------------------------
+# rays files: magnitudes, row counts, text under an .npz name
+
+
+@pytest.mark.parametrize("bad", [1e300, -2e6])
+def test_rays_values_that_overflow_float32_are_refused(capsys, tmp_path, bad):
+    o, d = _write_rays(SPHERICAL, n_side=2)
+    o[3, 2] = bad
+    rays = tmp_path / "r.npz"
+    np.savez(rays, origins=o, directions=d)
+    out = tmp_path / "o.npz"
+    assert main(["trace", str(SPHERICAL), "--rays", str(rays), "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert f"{rays}: origins: values beyond +-1e+06 (1 row(s), first: row 3 = " in err
+    assert repr(bad) in err and not out.exists()
+
+
+def test_rays_row_limit_and_text_npz(capsys, tmp_path, monkeypatch):
+    import jaxbokeh.io._lens_io as lens_io
+
+    o, d = _write_rays(SPHERICAL, n_side=2)
+    rays = tmp_path / "r.npz"
+    np.savez(rays, origins=o, directions=d)
+    monkeypatch.setattr(lens_io, "MAX_RAYS", 3)
+    out = tmp_path / "o.npz"
+    assert main(["trace", str(SPHERICAL), "--rays", str(rays), "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert f"{rays}: 4 rays (about " in err and "the limit is 3 rays" in err
+    text = tmp_path / "t.npz"
+    text.write_text("x,y,z,dx,dy,dz\n0,0,0,0,0,1\n")
+    assert main(["trace", str(SPHERICAL), "--rays", str(text), "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert f"{text}: not an .npz archive (a zip of .npy arrays" in err
+    assert "allow_pickle" not in err and not out.exists()
+
+
+# ----------------------------------------------------------------------------------------
+# outputs: writable before any work, atomic
+
+
+@pytest.mark.parametrize("where", ["file", "proc", "dir"])
+def test_trace_unwritable_out_before_loading_the_lens(capsys, tmp_path, where):
+    afile = tmp_path / "afile"
+    afile.write_text("")
+    (tmp_path / "d.npz").mkdir()
+    out = {"file": afile / "o.npz", "proc": "/proc/jaxbokeh/o.npz", "dir": tmp_path / "d.npz"}
+    bad_lens = tmp_path / "missing.yaml"  # never read: the output is checked first
+    assert main(["trace", str(bad_lens), "--grid", "4", "--out", str(out[where])]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith(f"jaxbokeh: error: {out[where]}: --out: ") and err.count("\n") == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", "d.npz"]
+
+
+def test_outputs_leave_no_temporaries(capsys, tmp_path):
+    _trace(capsys, SPHERICAL, tmp_path / "t.npz", "--grid", "2")
+    assert main(["convert", str(SPHERICAL), str(tmp_path / "c.yaml")]) == 0
+    assert main(["draw", str(SPHERICAL), "-o", str(tmp_path / "d.png"), "--fields", "0"]) == 0
+    capsys.readouterr()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c.yaml", "d.png", "t.npz"]
+
+
+@pytest.mark.parametrize("where", ["dir", "slash", "proc"])
+def test_convert_unwritable(capsys, tmp_path, where):
+    (tmp_path / "d.yaml").mkdir()
+    out = {"dir": str(tmp_path / "d.yaml"), "slash": f"{tmp_path}/e.yaml/",
+           "proc": "/proc/jaxbokeh/c.yaml"}[where]  # fmt: skip
+    assert main(["convert", str(SPHERICAL), out]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith(f"jaxbokeh: error: {out}: OUT: ") and err.count("\n") == 1
+    assert "Traceback" not in err
+    assert [p.name for p in tmp_path.iterdir()] == ["d.yaml"]
+
+
+def test_draw_figure_pixel_cap(capsys, tmp_path, monkeypatch):
+    import jaxbokeh.cli as cli
+
+    monkeypatch.setattr(cli, "FIGURE_PIXELS_MAX", 1000)
+    out = tmp_path / "d.png"
+    assert main(["draw", str(SPHERICAL), "-o", str(out), "--fields", "0", "--rays", "3"]) == 1
+    err = capsys.readouterr().err
+    assert f"{out}: --dpi 130: the figure would be 1300 x " in err and "megapixels" in err
+    assert not out.exists()

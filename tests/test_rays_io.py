@@ -154,12 +154,18 @@ def test_npz_object_array_is_not_unpickled(tmp_path):
 
 
 @pytest.mark.parametrize(
-    "content", [b"not a zip archive", b"PK\x03\x04truncated"], ids=["text", "truncated-zip"]
+    ("content", "fragment"),
+    [
+        (b"not a zip archive", "not an .npz archive (a zip of .npy arrays, as np.savez writes)"),
+        (b"PK\x03\x04truncated", "not an .npz archive"),
+    ],
+    ids=["text", "truncated-zip"],
 )
-def test_npz_corrupt(tmp_path, content):
+def test_npz_corrupt(tmp_path, content, fragment):
     path = tmp_path / "rays.npz"
     path.write_bytes(content)
-    _error(path, "not a readable .npz archive")
+    msg = _error(path, fragment)
+    assert "allow_pickle" not in msg  # a text file is not a pickle question
 
 
 def test_npz_single_array_file(tmp_path):

@@ -123,7 +123,9 @@ def test_render_from_a_shipped_config_writes_exr_and_png(tmp_path):
     assert image.min() >= -1e-6 * image.max()  # float32 rounding of exact coverage only
     assert summary["nonzero_fraction"] > 0.2
     exr = read_image(tmp_path / f"{cfg.name}.exr")
-    np.testing.assert_array_equal(exr.reshape(image.shape), image)
+    # written non-negative: the float32 rounding below 0 is stored as +0, the rest bit for bit
+    np.testing.assert_array_equal(exr.reshape(image.shape), np.where(image <= 0, 0, image))
+    assert exr.min() == 0
     png = read_image(tmp_path / f"{cfg.name}.png")
     assert png.shape[:2] == image.shape and png.max() > 0.9
 

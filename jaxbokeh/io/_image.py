@@ -11,6 +11,8 @@ the file and OIIO's message.
 
 from __future__ import annotations
 
+import math
+import numbers
 import os
 
 import numpy as np
@@ -26,8 +28,10 @@ __all__ = [
     "read_transmission",
     "tonemap",
     "to_grayscale",
+    "png_codes",
     "write_exr",
     "write_png",
+    "write_png_codes",
 ]
 
 _CHANNELS = {1: ("Y",), 3: ("R", "G", "B")}
@@ -103,10 +107,35 @@ def tonemap(
     return _encode(v, transfer).astype(np.float32).reshape(shape)
 
 
-def write_exr(path: str | os.PathLike, image) -> None:
-    """Write linear float32 values as an OpenEXR file (channel Y, or R G B; zip)."""
+def write_exr(path: str | os.PathLike, image, *, non_negative: bool = True) -> None:
+    """Write linear float32 values as an OpenEXR file (channel Y, or R G B; zip), atomically
+    (a temporary file beside it, then renamed: never a half-written file).
+
+    `non_negative` (default): values <= 0 are written as +0.0, so the float32 rounding of a
+    rasterizer (-2e-10 beside a 5e-3 peak) never reaches a radiance file; NaN stays NaN.
+    `non_negative=False` keeps signed values bit for bit.
+    """
     a = _pixels(image).astype(np.float32)
+    if non_negative:
+        a = np.where(a <= 0, np.float32(0), a)
     _write(path, a, "float", {"compression": "zip"})
+
+
+def png_codes(
+    image, *, exposure: float | None = None, percentile: float = 99.9, transfer="srgb",
+    bits: int = 8,
+) -> np.ndarray:  # fmt: skip
+    """The (H, W, C) uint8 / uint16 codes `write_png` writes (checks its arguments)."""
+    if bits not in (8, 16):
+        raise ValueError(f"bits must be 8 or 16, got {bits!r}")
+    if not (isinstance(percentile, numbers.Real) and 0 <= percentile <= 100):
+        raise ValueError(f"percentile must lie in [0, 100], got {percentile!r}")
+    finite = isinstance(exposure, numbers.Real) and 0 < exposure < math.inf
+    if exposure is not None and not finite:
+        raise ValueError(f"exposure must be a finite number > 0, got {exposure!r}")
+    v = _pixels(tonemap(image, exposure=exposure, percentile=percentile, transfer=transfer))
+    top = (1 << bits) - 1
+    return np.rint(v * top).astype(np.uint8 if bits == 8 else np.uint16)
 
 
 def write_png(
@@ -119,18 +148,33 @@ def write_png(
     bits: int = 8,
 ) -> None:
     """Write linear values as a PNG: `tonemap` (same keywords), then round to `bits` (8 or
-    16) per channel, code = round(v (2^bits - 1)). Grayscale or RGB, as given."""
-    if bits not in (8, 16):
-        raise ValueError(f"bits must be 8 or 16, got {bits!r}")
-    v = _pixels(tonemap(image, exposure=exposure, percentile=percentile, transfer=transfer))
-    top = (1 << bits) - 1
-    codes = np.rint(v * top).astype(np.uint8 if bits == 8 else np.uint16)
-    _write(path, codes, "uint8" if bits == 8 else "uint16", {})
+    16) per channel, code = round(v (2^bits - 1)). Grayscale or RGB, as given; atomically
+    (as `write_exr`). `png_codes` gives the codes without writing."""
+    codes = png_codes(image, exposure=exposure, percentile=percentile, transfer=transfer,
+                      bits=bits)  # fmt: skip
+    write_png_codes(path, codes)
+
+
+def write_png_codes(path: str | os.PathLike, codes: np.ndarray) -> None:
+    """Write `png_codes` output (uint8 or uint16, (H, W, C)) as a PNG, atomically."""
+    _write(path, codes, "uint8" if codes.dtype == np.uint8 else "uint16", {})
 
 
 def _write(path, pixels: np.ndarray, fmt: str, attributes: dict) -> None:
+    from jaxbokeh.io._outputs import atomic_paths
+
     name = os.fspath(path)
     oiio = _oiio()
+    probe = oiio.ImageOutput.create(name)  # the format, from the extension, before any file
+    if probe is None:
+        raise ImageError(f"{name}: cannot write image: {oiio.geterror()}")
+    if not os.path.isdir(os.path.dirname(name) or "."):
+        raise ImageError(f"{name}: cannot write image: no such directory")
+    with atomic_paths(name) as tmp:
+        _write_oiio(oiio, os.fspath(tmp), pixels, fmt, attributes)
+
+
+def _write_oiio(oiio, name: str, pixels: np.ndarray, fmt: str, attributes: dict) -> None:
     out = oiio.ImageOutput.create(name)
     if out is None:
         raise ImageError(f"{name}: cannot write image: {oiio.geterror()}")

@@ -14,15 +14,18 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from jaxbokeh.io._errors import OutputError
 from jaxbokeh.io._image import (
     ImageError,
     load_aperture_texture,
     load_dust_image,
+    png_codes,
     write_exr,
-    write_png,
+    write_png_codes,
 )
-from jaxbokeh.io._lens_io import load_lens
-from jaxbokeh.io._render_config import RenderConfig
+from jaxbokeh.io._lens_io import load_lens, wavelength_problem
+from jaxbokeh.io._outputs import atomic_paths, check_output_dir, strict_json
+from jaxbokeh.io._render_config import RenderConfig, RenderConfigError
 
 __all__ = ["RenderSetup", "setup_render", "render_config", "write_render", "fresnel_order"]
 
@@ -121,18 +124,55 @@ def setup_render(cfg: RenderConfig, dtype=jnp.float32) -> RenderSetup:
     from jaxbokeh.trace import focus
 
     lens = load_lens(cfg.lens, dtype)
+    why = wavelength_problem(cfg.wavelength_nm, lens)
+    if why:
+        raise RenderConfigError(f"{cfg.path}: wavelength_nm: {why}")
     f = cfg.focus
     lens = focus(lens, f["object_distance_mm"], method=f["method"], defocus=f["defocus_mm"],
                  wavelength_nm=cfg.wavelength_nm)  # fmt: skip
+    image_distance = float(lens.thickness[-1])
+    if not (math.isfinite(image_distance) and image_distance > 0):
+        # afocal (at infinity) or virtual (before the last vertex): no sensor can be there
+        raise RenderConfigError(
+            f"{cfg.path}: focus: the {f['method']} focus for an object at "
+            f"{f['object_distance_mm']:g} mm, defocus {f['defocus_mm']:g} mm, lies "
+            f"{image_distance:.6g} mm after the last vertex: the lens forms no real image "
+            f"there for a sensor"
+        )
     sv = cfg.solver  # {method, iterations}: make_solver(name, iterations)
     solver = None if sv is None else make_solver(sv["method"], sv["iterations"])
     light, aperture = _light(cfg), _aperture(cfg, lens)
-    probe = aim_window(lens, light, aperture=aperture, wavelength_nm=cfg.wavelength_nm,
-                       solver=solver)  # fmt: skip
+    try:
+        probe = aim_window(lens, light, aperture=aperture, wavelength_nm=cfg.wavelength_nm,
+                           solver=solver)  # fmt: skip
+    except ValueError as e:  # no ray passes: name the config and what sets the beam
+        raise RenderConfigError(
+            f"{cfg.path}: light, aperture: {e} (lens {cfg.lens}, aperture "
+            f"{cfg.aperture['shape']}, focus image distance {image_distance:.4g} mm)"
+        ) from None
     s = cfg.sensor
     sensor = auto_sensor(probe, s["pixels"], s["size_mm"], s["centre_mm"])
+    _check_sensor_sees_spot(cfg, sensor, probe.spot)
     grinder = None if cfg.grinder is None else build_grinder(cfg, lens)
     return RenderSetup(cfg, lens, light, aperture, sensor, probe.window, solver, probe, grinder)
+
+
+def _check_sensor_sees_spot(cfg: RenderConfig, sensor, spot) -> None:
+    """An error naming sensor.centre_mm (or size_mm) when the sensor and the probed spot do
+    not overlap: the image would be empty, which is never a useful bokeh texture."""
+    h, w = sensor.shape
+    pitch = float(sensor.pitch)
+    cx, cy = (float(c) for c in sensor.centre)
+    x0, x1, y0, y1 = spot
+    hx, hy = 0.5 * w * pitch, 0.5 * h * pitch
+    if cx + hx >= x0 and cx - hx <= x1 and cy + hy >= y0 and cy - hy <= y1:
+        return
+    key = "sensor.centre_mm" if cfg.sensor.get("centre_mm") is not None else "sensor.size_mm"
+    raise RenderConfigError(
+        f"{cfg.path}: {key}: the sensor ({2 * hx:.4g} x {2 * hy:.4g} mm centred at "
+        f"({cx:.4g}, {cy:.4g}) mm) misses the spot (x {x0:.4g}..{x1:.4g}, y {y0:.4g}..{y1:.4g}"
+        f" mm): the image would be empty"
+    )
 
 
 def _blur_diameter(image, pitch: float) -> float:
@@ -189,35 +229,60 @@ def render_config(setup: RenderSetup, rays: int | None = None, progress=None):
     return image, time.perf_counter() - t0
 
 
+def output_paths(cfg: RenderConfig, out_dir) -> tuple[pathlib.Path, pathlib.Path, pathlib.Path]:
+    """(`<name>.exr`, `.png`, `.json`) in `out_dir`, checked before any work: `out_dir` is
+    (or can be made) a writable directory and each file lies directly inside it (a `name`
+    reaching out through `..`, a separator or an absolute path is an `OutputError`)."""
+    out = check_output_dir(out_dir, "--out")
+    paths = tuple(out / f"{cfg.name}{ext}" for ext in (".exr", ".png", ".json"))
+    inside = out.resolve()
+    for path in paths:
+        if path.resolve().parent != inside or path.name != f"{cfg.name}{path.suffix}":
+            raise OutputError(
+                f"{cfg.path}: name: {cfg.name!r}: the output {path} would lie outside {out}"
+            )
+        if path.is_dir():
+            raise OutputError(f"{path}: output file is a directory")
+    return paths  # type: ignore[return-value]
+
+
 def write_render(setup: RenderSetup, image, out_dir, seconds: float | None = None) -> dict:
-    """Write `<name>.exr` (linear), `<name>.png` (tone-mapped) and `<name>.json` (what was
-    rendered) into `out_dir`; returns the summary."""
-    out = pathlib.Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    name = setup.config.name
-    write_exr(out / f"{name}.exr", image)
-    png = setup.config.png
-    write_png(out / f"{name}.png", image, exposure=png["exposure"], percentile=png["percentile"])
+    """Write `<name>.exr` (linear, negatives written as 0), `<name>.png` (tone-mapped) and
+    `<name>.json` (what was rendered) into `out_dir`; returns the summary.
+
+    All three or none: everything is computed and checked first, the files are written to
+    temporary names beside them and renamed at the end (`atomic_paths`), so an error leaves
+    no file behind (and no older file replaced)."""
+    cfg = setup.config
+    exr, png, meta = output_paths(cfg, out_dir)
+    try:
+        codes = png_codes(image, exposure=cfg.png["exposure"], percentile=cfg.png["percentile"])
+    except ValueError as e:
+        raise RenderConfigError(f"{cfg.path}: png: {e}") from None
     sensor = setup.sensor
+    image = np.asarray(image, np.float32)
     summary = dict(
-        config=str(setup.config.path),
-        lens=str(setup.config.lens),
-        rays=setup.config.rays,
+        config=str(cfg.path),
+        lens=str(cfg.lens),
+        rays=cfg.rays,
         image_distance_mm=float(setup.lens.thickness[-1]),
         sensor_pixels=list(sensor.shape),
         sensor_pitch_mm=float(sensor.pitch),
         sensor_centre_mm=[float(c) for c in sensor.centre],
         entrance_window_mm=list(setup.window),
         probe_rays_passed=f"{setup.probe.passed}/{setup.probe.probed}",
-        flux=float(image.sum()),
+        flux=float(np.maximum(image, 0).sum()),
         max=float(image.max()),
         nonzero_fraction=float(np.mean(image > 0)),
         seconds=None if seconds is None else round(seconds, 3),
         frft=setup.notes.get("frft"),
-        exr=str(out / f"{name}.exr"),
-        png=str(out / f"{name}.png"),
+        exr=str(exr),
+        png=str(png),
     )
-    summary = {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
-               for k, v in summary.items()}  # fmt: skip
-    (out / f"{name}.json").write_text(json.dumps(summary, indent=2) + "\n")
+    summary = strict_json(summary)  # strict JSON: a non-finite value is null
+    text = json.dumps(summary, indent=2, allow_nan=False) + "\n"
+    with atomic_paths(exr, png, meta) as (exr_tmp, png_tmp, meta_tmp):
+        write_exr(exr_tmp, image)
+        write_png_codes(png_tmp, codes)
+        meta_tmp.write_text(text)
     return summary
