@@ -260,6 +260,18 @@ def test_loader(case, tmp_path):
     assert not problems, f"{case['id']}: {'; '.join(problems)}\n{message}"
 
 
+def test_info_json_is_strict_json(capsys):
+    """An afocal plate has no focal length: `info --json` says null (as the README states for
+    infinite values), never `Infinity` or `NaN`, which strict JSON parsers reject."""
+    assert main(["info", str(CORPUS / "good" / "plate.yaml"), "--json"]) == 0
+
+    def reject(constant):
+        raise AssertionError(f"not JSON: {constant}")
+
+    data = json.loads(capsys.readouterr().out, parse_constant=reject)
+    assert data["efl"] is None
+
+
 def test_readme_solver_block(tmp_path, capsys):
     """`solver: {method: false_position, iterations: 2}` in a render config, as the README
     documents it, renders (it crashed with `make_solver() got an unexpected keyword`)."""

@@ -7,8 +7,8 @@ test's working directory; `{tmp}` is an empty output directory) and, where a rea
 responsible for the error, the reader and its argument. `expect` lists what the message must
 name (case-insensitive substrings: the file, the key or line, the value shown short);
 `forbid` what it must not say. `setup` makes what cannot be stored small (a big file, an
-existing directory where an output should go) under `{tmp}` at test time. `slow` cases need
-a trace or a render before they can fail. `tests/test_bad_inputs.py` runs them all.
+existing directory where an output should go) under `{tmp}` at test time; `slow` (none yet)
+marks a case that cannot fail before a long trace. `tests/test_bad_inputs.py` runs them all.
 
 Issue 13 is the source of most cases: the lens YAML, Zemax, rays-file, render-config and
 command-line inputs a new user tried, and the causes found there.
@@ -402,8 +402,11 @@ def lens_cases() -> None:
     lens("nested_20000_brackets_open.yaml", "notes: " + "[" * 20000 + "\n", [])
     lens("nested_900_mappings.yaml", "notes: " + "{a: " * 900 + "1" + "}" * 900 + "\n" + text,
          [])  # fmt: skip
-    lens("nested_350_block_mappings.yaml",
-         "notes:\n" + "".join(" " * (i + 1) + f"k{i}:\n" for i in range(350)) + text, [])
+    lens(
+        "nested_350_block_mappings.yaml",
+        "notes:\n" + "".join(" " * (i + 1) + f"k{i}:\n" for i in range(350)) + text,
+        [],
+    )
     lens("nested_radius.yaml", text.replace("radius: 50.0", "radius: " + "[" * 5000 + "]" * 5000),
          [])  # fmt: skip
     # a big text file in place of a lens: the message must not repeat it
@@ -462,6 +465,10 @@ def zmx_cases() -> None:
     cut_after("truncated_in_surface_2.zmx", "CURV 0.02",
               "loads as a one-surface lens with EFL -inf")  # fmt: skip
     text = zmx_text(ZMX_LINES)
+    case("zmx/trace_truncated",
+         ["trace", "zmx/truncated_in_surface_2.zmx", "--grid", "3", "--out", f"{OUT}/o.npz"],
+         ["truncated_in_surface_2.zmx"],
+         note="a truncated file traced with every ray reported OK")  # fmt: skip
     zmx("truncated_mid_glas.zmx", text[: text.index("GLAS N-BK7") + 18], [],
         note="cut inside the GLAS line")  # fmt: skip
     zmx("truncated_mid_parm.zmx", text[: text.index("PARM 2") + 6], [],
@@ -510,8 +517,14 @@ def zmx_cases() -> None:
             expect_line=False, extra=["0.5"])  # fmt: skip
     replace("glas_unknown_no_fallback.zmx", "GLAS", "  GLAS NOSUCHGLASS 0 0 0 0 0 0 0 0 0 0",
             expect_line=False, extra=["NOSUCHGLASS"])  # fmt: skip
-    replace("glas_10000_chars.zmx", "GLAS", "  GLAS " + "G" * 10000 + " 0 0 0 0 0 0 0 0 0 0",
-            expect_line=False, extra=["GGGGGGGG"], note="a long glass name shown short")
+    replace(
+        "glas_10000_chars.zmx",
+        "GLAS",
+        "  GLAS " + "G" * 10000 + " 0 0 0 0 0 0 0 0 0 0",
+        expect_line=False,
+        extra=["GGGGGGGG"],
+        note="a long glass name shown short",
+    )
     lines = list(ZMX_LINES)
     lines.insert(3, "GCAT SCHOTT HIKARI")
     i = line_of(lines, "GLAS")
@@ -590,8 +603,13 @@ def rays_cases() -> None:
          ["directions", "inf"])  # fmt: skip
     rays("direction_zero.npz", npz_bytes(origins=o, directions=d * [[1], [0], [1]]),
          ["directions"])  # fmt: skip
-    rays("origins_1e300.npz", npz_bytes(origins=o * 1e300, directions=d), ["origins"],
-         loader=False, note="finite in float64, NaN positions with status OK in float32")
+    rays(
+        "origins_1e300.npz",
+        npz_bytes(origins=o * 1e300, directions=d),
+        ["origins"],
+        loader=False,
+        note="finite in float64, NaN positions with status OK in float32",
+    )
     rays("directions_1e300.npz", npz_bytes(origins=o, directions=d * 1e300), ["directions"],
          loader=False)  # fmt: skip
     rays("missing_directions.npz", npz_bytes(origins=o), ["directions"])
@@ -670,8 +688,7 @@ def render_cases() -> None:
              loader="render_config" if loader else None, loader_arg=rel, note=note,
              slow=slow)  # fmt: skip
 
-    def mut(name, path, value, expect, note="", loader=True, slow=False, base=RENDER,
-            named=True):
+    def mut(name, path, value, expect, note="", loader=True, slow=False, base=RENDER, named=True):
         cfg(name, set_path(base, path, value), expect, note, loader, slow, named)
 
     grind = {**RENDER, "grinder": {"surfaces": [1], "resolution": None}}
@@ -721,11 +738,11 @@ def render_cases() -> None:
     mut("grinder_surfaces_text.yaml", "grinder.surfaces", "all", ["grinder.surfaces", "all"],
         base=grind)  # fmt: skip
     mut("grinder_surfaces_99.yaml", "grinder.surfaces", [99], ["grinder.surfaces", "99"],
-        base=grind, loader=False, slow=True)  # fmt: skip
+        base=grind, loader=False)  # fmt: skip
     mut("dust_image_missing.yaml", "grinder.params", {"dust_image": "nope.png"},
         ["grinder.params.dust_image", "nope.png"], base=grind)  # fmt: skip
     mut("dust_image_not_an_image.yaml", "grinder.params", {"dust_image": "../good/singlet.yaml"},
-        ["singlet.yaml"], base=grind, loader=False, slow=True, named=False)  # fmt: skip
+        ["singlet.yaml"], base=grind, loader=False, named=False)  # fmt: skip
     mut("defocus_1e30.yaml", "focus.defocus_mm", 1e30, ["focus.defocus_mm"])
     mut("defocus_text.yaml", "focus.defocus_mm", "a bit", ["focus.defocus_mm", "a bit"])
     mut("field_180.yaml", "light.field_deg", 180.0, ["light.field_deg", "180"])
@@ -758,7 +775,7 @@ def render_cases() -> None:
     mut("texture_missing.yaml", "aperture", {"shape": "texture", "file": "nope.png"},
         ["aperture.file", "nope.png"])  # fmt: skip
     mut("texture_not_an_image.yaml", "aperture", {"shape": "texture",
-        "file": "../good/singlet.yaml"}, ["singlet.yaml"], loader=False, slow=True,
+        "file": "../good/singlet.yaml"}, ["singlet.yaml"], loader=False,
         named=False)  # fmt: skip
     mut("sensor_pixels_zero.yaml", "sensor.pixels", 0, ["sensor.pixels", "0"])
     mut("sensor_pixels_float.yaml", "sensor.pixels", 16.5, ["sensor.pixels", "16.5"])
@@ -766,10 +783,16 @@ def render_cases() -> None:
     mut("sensor_centre_text.yaml", "sensor.centre_mm", "middle", ["sensor.centre_mm", "middle"])
     mut("sensor_centre_nan.yaml", "sensor.centre_mm", [float("nan"), 0.0], ["sensor.centre_mm"])
     mut("sensor_off_the_spot.yaml", "sensor", {"pixels": 16, "size_mm": 0.1,
-        "centre_mm": [1000.0, 1000.0]}, ["sensor"], loader=False, slow=True,
+        "centre_mm": [1000.0, 1000.0]}, ["sensor"], loader=False,
         note="an empty image written without a word")  # fmt: skip
-    mut("no_ray_passes.yaml", "light", {"position_mm": [5000.0, 0.0, -1.0]}, [],
-        loader=False, slow=True, note="'no ray passes the lens' must name the config")
+    mut(
+        "no_ray_passes.yaml",
+        "light",
+        {"position_mm": [5000.0, 0.0, -1.0]},
+        [],
+        loader=False,
+        note="'no ray passes the lens' must name the config",
+    )
     mut("solver_unknown.yaml", "solver", {"method": "magic"}, ["solver.method", "magic"])
     mut("solver_iterations_negative.yaml", "solver", {"method": "false_position",
         "iterations": -1}, ["solver.iterations", "-1"])  # fmt: skip
