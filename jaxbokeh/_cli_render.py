@@ -37,7 +37,7 @@ def _cmd_render(args) -> int:
 
     if args.rays is not None and not RAYS_MIN <= args.rays <= RAYS_MAX:
         print(
-            f"jaxbokeh render: --rays must lie in {RAYS_MIN}..{RAYS_MAX}, got {args.rays} "
+            f"jaxbokeh render: error: --rays must lie in {RAYS_MIN}..{RAYS_MAX}, got {args.rays} "
             f"({float(args.rays) ** 2:.3g} rays; the limit is {RAYS_MAX**2:.3g})",
             file=sys.stderr,
         )

@@ -46,9 +46,9 @@ def _gb(n_bytes: float) -> str:
 
 
 def _usage(command: str, problems: list[str]) -> int:
-    """Print each problem on its own line; exit status 2 (a usage error)."""
+    """Print each problem on its own line, as argparse does; exit status 2 (a usage error)."""
     for problem in problems:
-        print(f"jaxbokeh {command}: {problem}", file=sys.stderr)
+        print(f"jaxbokeh {command}: error: {problem}", file=sys.stderr)
     return 2
 
 

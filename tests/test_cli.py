@@ -422,7 +422,7 @@ def test_every_problem_on_its_own_line(capsys, tmp_path):
     args = ["--grid", "5000", "--iterations", "99", "--wavelength-nm", "nan", "--field-deg", "95"]
     assert main(["trace", str(SPHERICAL), "--out", str(tmp_path / "o.txt"), *args]) == 2
     lines = capsys.readouterr().err.splitlines()
-    assert len(lines) == 5 and all(line.startswith("jaxbokeh trace: ") for line in lines)
+    assert len(lines) == 5 and all(line.startswith("jaxbokeh trace: error: ") for line in lines)
     assert "the limit is about 2.68 GB" in lines[0]
 
 
@@ -443,7 +443,7 @@ def test_other_argument_limits(capsys, tmp_path, monkeypatch, command, args, fra
     lens = [] if command == "render" else [str(SPHERICAL)]
     assert main([command, *lens, *args]) == 2
     err = capsys.readouterr().err
-    assert err == f"jaxbokeh {command}: " + err.split(": ", 1)[1] and fragment in err
+    assert err.startswith(f"jaxbokeh {command}: error: ") and fragment in err
     assert list(tmp_path.iterdir()) == []
 
 

@@ -150,7 +150,7 @@ def test_npz_non_numeric(tmp_path, values, fragment):
 def test_npz_object_array_is_not_unpickled(tmp_path):
     path = tmp_path / "rays.npz"
     np.savez(path, origins=np.array([object()] * 3, dtype=object), directions=DIRECTIONS)
-    _error(path, "not a readable .npz archive", "allow_pickle")
+    _error(path, "origins: expected real numbers, got dtype object (objects)")
 
 
 @pytest.mark.parametrize(

@@ -69,6 +69,8 @@ def load_rays(
     path = pathlib.Path(path)
     if not path.exists():
         raise RaysFileError(f"{path}: file not found")
+    if not path.is_file():
+        raise RaysFileError(f"{path}: not a file (a directory?)")
     suffix = path.suffix.lower()
     if suffix == ".npz":
         o, d = _read_npz(path, max_rays)
@@ -97,6 +99,8 @@ def load_rays(
             )
     if o.shape != d.shape:
         raise RaysFileError(f"{path}: origins {o.shape} and directions {d.shape} differ in shape")
+    if o.shape[0] == 0:
+        raise RaysFileError(f"{path}: no rays (origins and directions have 0 rows)")
     short = np.nonzero(np.max(np.abs(d), axis=1) < 1 / MAX_ABS_MM)[0]
     if short.size:
         raise RaysFileError(
@@ -143,7 +147,11 @@ def _read_npz(path: pathlib.Path, max_rays: int | None) -> tuple[np.ndarray, np.
             if missing:
                 raise RaysFileError(f"{path}: missing array(s) {missing}; found {sorted(names)}")
             for key in ("origins", "directions"):
-                shape, _ = _npz_header(zf, key)
+                shape, dtype = _npz_header(zf, key)
+                if dtype.hasobject:  # never unpickled
+                    raise RaysFileError(
+                        f"{path}: {key}: expected real numbers, got dtype {dtype} (objects)"
+                    )
                 _too_many(path, int(np.prod(shape[:1] or (1,))), max_rays)
         with np.load(path, allow_pickle=False) as f:
             arrays = [f["origins"], f["directions"]]
