@@ -92,7 +92,8 @@ class ReferenceTrace:
 
     `hits[i]`: hit point on surface i (NaN where the ray did not reach it); `origins_in[i]`
     and `directions_in[i]`: the ray arriving at surface i (origin: the previous hit);
-    `reached[i]`: alive when arriving at surface i; `valid`: reached the image plane.
+    `reached[i]`: alive when arriving at surface i; `valid`: reached the image plane;
+    `barrel`: stopped by one of the prescription's barrel stops.
     """
 
     hits: np.ndarray
@@ -103,6 +104,20 @@ class ReferenceTrace:
     positions: np.ndarray
     directions: np.ndarray
     valid: np.ndarray
+    barrel: np.ndarray | None = None
+
+
+def _barrel_blocked(barrel, a, b):
+    """Segments a -> b (N,3, global) that cross a barrel stop's plane z farther than its
+    radius from the axis (the plane is crossed when min(z_a, z_b) <= z <= max(z_a, z_b))."""
+    out = np.zeros(len(a), bool)
+    for z, radius in barrel:
+        crossing = (np.minimum(a[:, 2], b[:, 2]) <= z) & (z <= np.maximum(a[:, 2], b[:, 2]))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            f = (z - a[:, 2]) / (b[:, 2] - a[:, 2])
+            q = a[:, :2] + f[:, None] * (b[:, :2] - a[:, :2])
+            out |= crossing & (np.hypot(q[:, 0], q[:, 1]) > radius)
+    return out
 
 
 def trace_reference(prescription, origins, directions, tol=1e-13, max_iter=50) -> ReferenceTrace:
@@ -118,6 +133,7 @@ def trace_reference(prescription, origins, directions, tol=1e-13, max_iter=50) -
     nan = np.full((len(surfaces), len(o), 3), np.nan)
     hits, o_in, d_in = nan.copy(), nan.copy(), nan.copy()
     reached = np.zeros((len(surfaces), len(o)), bool)
+    barrel, stopped = getattr(prescription, "barrel", ()), np.zeros(len(o), bool)
     for i, s in enumerate(surfaces):
         o_in[i], d_in[i], reached[i] = o, d, alive
         local = o - np.array([0.0, 0.0, vertices[i]])
@@ -125,6 +141,9 @@ def trace_reference(prescription, origins, directions, tol=1e-13, max_iter=50) -
         p = local + t[:, None] * d
         r2 = p[:, 0] ** 2 + p[:, 1] ** 2
         ok &= (t >= -1e-6) & (r2 <= s.semi_diameter**2)
+        blocked = alive & ok & _barrel_blocked(barrel, o, p + np.array([0.0, 0.0, vertices[i]]))
+        ok &= ~blocked
+        stopped |= blocked
         _, g = sag_slope(s, r2)
         nrm = np.stack([-g * p[:, 0], -g * p[:, 1], np.ones_like(g)], 1)
         nrm /= np.sqrt(1.0 + g * g * r2)[:, None]
@@ -137,5 +156,8 @@ def trace_reference(prescription, origins, directions, tol=1e-13, max_iter=50) -
     alive &= d[:, 2] > 0
     with np.errstate(invalid="ignore", divide="ignore"):
         pos = o + ((z_image - o[:, 2]) / d[:, 2])[:, None] * d
+    blocked = alive & _barrel_blocked(barrel, o, pos)
+    alive &= ~blocked
+    stopped |= blocked
     pos = np.where(alive[:, None], pos, np.nan)
-    return ReferenceTrace(hits, o_in, d_in, reached, vertices, pos, d, alive)
+    return ReferenceTrace(hits, o_in, d_in, reached, vertices, pos, d, alive, stopped)

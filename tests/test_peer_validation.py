@@ -93,9 +93,10 @@ _KEEP = ("radius", "thickness", "nd", "semi_diameter", "conic", "aspheric", "sto
 
 
 def _constant_index(p):
-    """The prescription with every medium non-dispersive at its nd (no vd, no glass)."""
+    """The prescription with every medium non-dispersive at its nd (no vd, no glass), and
+    without barrel stops (the peers trace surfaces only)."""
     surfaces = tuple(jb.SurfaceSpec(**{k: getattr(s, k) for k in _KEEP}) for s in p.surfaces)
-    return dataclasses.replace(p, surfaces=surfaces)
+    return dataclasses.replace(p, surfaces=surfaces, barrel=())
 
 
 def test_table_covers_every_shipped_lens():

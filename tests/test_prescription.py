@@ -231,7 +231,7 @@ CASES = [
     (
         "unknown-top-level-key",
         _top(focal_length=50),
-        "focal_length: unknown top-level key (allowed: glass_catalogs, glass_source, "
+        "focal_length: unknown top-level key (allowed: barrel, glass_catalogs, glass_source, "
         "image_distance, name, object_index, solver, surfaces)",
     ),
     (
@@ -531,7 +531,7 @@ def test_yaml_merge_keys_are_not_duplicates(tmp_path):
     )
     e = _error(_write(tmp_path, text))  # only the unknown top-level key 'common'
     assert e.problems == [
-        "common: unknown top-level key (allowed: glass_catalogs, glass_source, "
+        "common: unknown top-level key (allowed: barrel, glass_catalogs, glass_source, "
         "image_distance, name, object_index, solver, surfaces)"
     ]
 

@@ -179,6 +179,7 @@ def test_float64_matches_optiland(name):
 
     p, o, d, ref, res = _case(name)
     pos, hits, valid = optiland_trace(p, o, d)
+    valid = valid & ~ref.barrel  # Optiland traces no barrel stops: the reference's stops
     for ray in np.nonzero(valid != (res.status == 0))[0]:  # only rays grazing an edge
         r = np.hypot(ref.hits[:, ray, 0], ref.hits[:, ray, 1])
         gaps = np.abs(r - [s.semi_diameter for s in p.surfaces])

@@ -33,7 +33,7 @@ __all__ = [
 
 _TOP_KEYS = {
     "name", "surfaces", "image_distance", "object_index", "glass_source", "glass_catalogs",
-    "solver",
+    "solver", "barrel",
 }  # fmt: skip
 GLASS_SOURCES = ("auto", "catalog", "nd_vd")
 _INFO_TOP_KEYS = {
@@ -51,6 +51,8 @@ _INFO_TOP_KEYS = {
 }
 _SURFACE_KEYS = {"radius", "thickness", "material", "semi_diameter", "conic", "aspheric", "stop"}
 _INFO_SURFACE_KEYS = {"id", "kind", "notes", "thickness_variable", "label", "comment"}
+_BARREL_KEYS = {"z_mm", "radius_mm"}
+_INFO_BARREL_KEYS = {"id", "notes"}
 _MATERIAL_KEYS = {"nd", "vd", "glass", "fallback", "not_in_catalogs"}
 _INFO_MATERIAL_KEYS = {"nd_vd_origin", "catalog", "notes"}
 _MAX_POWER = 30
@@ -136,6 +138,7 @@ class Prescription:
     glass_source: str = "auto"
     glass_catalogs: tuple[str, ...] | None = None
     solver: tuple[str, int] | None = None  # (method, iterations) the lens asks to be traced with
+    barrel: tuple[tuple[float, float], ...] = ()  # mechanical stops (z_mm, radius_mm), see README
 
     @property
     def stop_index(self) -> int:
@@ -222,6 +225,8 @@ def parse_prescription(data: Any, source: str = "<mapping>") -> Prescription:
                 f"{last.thickness!r} (from surfaces[{len(surfaces) - 1}] to the image plane)"
             )
             surfaces[-1] = dataclasses.replace(last, thickness=image_distance)
+    parsed = isinstance(raw, list) and len(surfaces) == len(raw)
+    barrel = _parse_barrel(data.get("barrel"), surfaces if parsed else [], problems)
     name = data.get("name", pathlib.Path(source).stem)
     if problems:
         raise PrescriptionError(source, problems)
@@ -229,7 +234,7 @@ def parse_prescription(data: Any, source: str = "<mapping>") -> Prescription:
     meta = {k: data[k] for k in data if k in _INFO_TOP_KEYS}
     return Prescription(
         str(name), tuple(surfaces), source, float(object_index), meta, tuple(notes),
-        glass_source, catalogs, solver,
+        glass_source, catalogs, solver, barrel,
     )  # fmt: skip
 
 
@@ -359,6 +364,42 @@ def _check_not_in_catalogs(m: Mapping, path: str, problems: list[str]) -> None:
     elif flag and m.get("fallback") is True:
         problems.append(f"{key}: contradicts fallback: true (the nd/vd cannot be both the data "
                         f"and a placeholder); give one of them")  # fmt: skip
+
+
+def _parse_barrel(v: Any, surfaces: list[SurfaceSpec], problems: list[str]):
+    """`barrel: [{z_mm, radius_mm}, ...]`: planar mechanical stops, z from the first vertex.
+
+    Each stop must lie between the first vertex and the image plane (`surfaces` as loaded;
+    empty when they did not parse: z is then not range-checked).
+    """
+    if v is None:
+        return ()
+    if not isinstance(v, list):
+        problems.append(f"barrel: expected a list of {{z_mm, radius_mm}} stops, got {_show(v)}")
+        return ()
+    image_z = sum(s.thickness for s in surfaces)
+    out = []
+    for i, item in enumerate(v):
+        path = f"barrel[{i}]"
+        if not isinstance(item, Mapping):
+            problems.append(f"{path}: expected a mapping {{z_mm, radius_mm}}, got {_show(item)}")
+            continue
+        n0 = len(problems)
+        for key in item:
+            if key not in _BARREL_KEYS | _INFO_BARREL_KEYS:
+                problems.append(f"{path}.{key}: unknown barrel key (allowed: radius_mm, z_mm)")
+        z = _number(item, "z_mm", f"{path}.z_mm", problems)
+        r = _number(item, "radius_mm", f"{path}.radius_mm", problems)
+        if r is not None and r <= 0:
+            problems.append(f"{path}.radius_mm: must be > 0, got {r!r}")
+        if z is not None and surfaces and not 0.0 <= z <= image_z:
+            problems.append(
+                f"{path}.z_mm: must lie between the first vertex (0) and the image plane "
+                f"({image_z:.6g} mm), got {z!r}"
+            )
+        if len(problems) == n0:
+            out.append((z, r))
+    return tuple(out)
 
 
 def _parse_solver(v: Any, problems: list[str]) -> tuple[str, int] | None:
@@ -606,6 +647,8 @@ def prescription_to_mapping(p: Prescription) -> dict:
     if p.object_index != 1.0:
         out["object_index"] = p.object_index
     out["surfaces"] = surfaces
+    if p.barrel:
+        out["barrel"] = [{"z_mm": z, "radius_mm": r} for z, r in p.barrel]
     if p.notes:
         out["notes"] = list(p.notes)
     return out

@@ -82,6 +82,8 @@ def lens_from_prescription(
         iterations=jnp.zeros((len(s),), jnp.int32),
         tolerance=arr(np.zeros(len(s))),
         stop=p.stop_index,
+        barrel_z=arr(np.reshape([z for z, _ in p.barrel], (-1,))),
+        barrel_radius=arr(np.reshape([r for _, r in p.barrel], (-1,))),
         name=p.name,
         labels=tuple(x.label or str(i + 1) for i, x in enumerate(s)),
     )

@@ -40,6 +40,11 @@ class LensSystem(eqx.Module):
     (`jaxbokeh.tune_lens`; used by `trace` when `tuned` and no solver is given) and
     `tolerance` the largest final Newton step (mm) of a converged hit per surface (0: the
     tracer's `tolerance` argument).
+
+    Mechanical vignetting: `barrel_z` (B,) and `barrel_radius` (B,) are planar circular stops
+    of the barrel (mm; z from the first vertex, global frame), checked on every ray segment
+    that crosses their plane (`trace`). B is static (the arrays' shape): a lens without them
+    (B = 0, the default) compiles no barrel check at all.
     """
 
     curvature: Float[Array, " s"]
@@ -61,6 +66,8 @@ class LensSystem(eqx.Module):
     iterations: Int[Array, " s"]
     tolerance: Float[Array, " s"]
     stop: int = eqx.field(static=True)
+    barrel_z: Float[Array, " b"] = eqx.field(default_factory=lambda: jnp.zeros((0,)))
+    barrel_radius: Float[Array, " b"] = eqx.field(default_factory=lambda: jnp.zeros((0,)))
     name: str = eqx.field(static=True, default="lens")
     labels: tuple[str, ...] = eqx.field(static=True, default=())
     tuned: bool = eqx.field(static=True, default=False)
@@ -68,6 +75,10 @@ class LensSystem(eqx.Module):
     @property
     def num_surfaces(self) -> int:
         return self.curvature.shape[0]
+
+    @property
+    def num_barrel_stops(self) -> int:
+        return self.barrel_z.shape[0]
 
     @property
     def dtype(self):

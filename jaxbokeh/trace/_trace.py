@@ -3,7 +3,8 @@
 Per surface: move the ray into the surface's local frame (subtract the previous
 thickness), intersect (closed form for plane/sphere/conic; proxy bracket + fixed-iteration
 solver + one implicit Newton step for aspheres, chosen per surface with `lax.cond`),
-vignette by the semi-diameter, refract by the vector form of Snell's law
+vignette by the semi-diameter and by the barrel stops the segment to the hit crosses,
+refract by the vector form of Snell's law
 
     d' = mu d + (sign(cos_i) sqrt(1 - mu^2 (1 - cos_i^2)) - mu cos_i) n,  mu = n1 / n2,
 
@@ -81,7 +82,7 @@ def _hit(o, d, surf, solvers, tol, hit_options):
 def _step(solver, tol, record, hit_options, basis, stop, carry, surf):
     # fail = status + 8 (surface + 1) of the first failure, 0 while the ray is alive
     x, y, z, dx, dy, dz, opl, fail, index, n1, trans = carry
-    stop_index, aperture, grinder = stop
+    stop_index, aperture, grinder, barrel = stop
     c, k, even, odd, pc, plo, phi, pb, asph, iters, tol_s, sd, t_prev, medium, vertex = surf
     if basis is None:  # monochromatic: the index after the surface, evaluated once
         n2 = medium
@@ -103,6 +104,9 @@ def _step(solver, tol, record, hit_options, basis, stop, carry, surf):
         outside = jnp.where(at_stop, passed <= 0, outside)
     code = jnp.where(((code == st.OK) | (code == st.NOT_BRACKETED)) & outside, st.VIGNETTED, code)
     code = jnp.where((code == st.OK) & (t < -1e-6), st.MISSED, code)
+    if barrel is not None:  # a barrel stop between the last point and this hit
+        blocked = _barrel_blocks(barrel, vertex, (x, y, z), (hx, hy, hz))
+        code = jnp.where((code == st.OK) & blocked, st.VIGNETTED, code)
     sx, sy = g * hx, g * hy  # the surface slope (dz/dx, dz/dy)
     if grinder is not None:  # fabrication errors: slope perturbation and transmission
         dsx, dsy, dust = _grind(grinder, index, hx, hy)
@@ -131,6 +135,37 @@ def _step(solver, tol, record, hit_options, basis, stop, carry, surf):
     )
     rec = jnp.stack([out[0], out[1], out[2] + vertex], -1) if record else None
     return out, rec
+
+
+def _barrel_blocks(barrel, z_frame, p0, p1):
+    """Whether the segment p0 -> p1 crosses a barrel stop's plane outside its radius.
+
+    `barrel` is (z (B,), radius^2 (B,)) in the global frame, the points are in a frame whose
+    origin lies at global z = `z_frame`. A plane z_s is crossed when lo <= z_s <= hi (lo, hi:
+    the segment's z range; closed, since changing frames may round a hit on the plane to
+    either side: a point on it is tested by both segments, with the same answer); the crossing
+    point p0 + (z_s - z0) / (z1 - z0) (p1 - p0) is compared with the radius multiplied
+    through by (z1 - z0)^2, so that nothing is divided (finite for any segment). Boolean:
+    no gradient flows through it.
+    """
+    zs, r2 = barrel
+    (x0, y0, z0), (x1, y1, z1) = p0, p1
+    lo, hi, dz = jnp.minimum(z0, z1), jnp.maximum(z0, z1), z1 - z0
+    ex, ey, dz2 = x1 - x0, y1 - y0, dz * dz
+
+    def test(_):
+        blocked = jnp.zeros(z0.shape, bool)
+        for j in range(zs.shape[0]):  # static and few: one fused elementwise test per stop
+            zl = zs[j] - z_frame
+            f = zl - z0
+            u, v = x0 * dz + f * ex, y0 * dz + f * ey
+            blocked = blocked | ((lo <= zl) & (zl <= hi) & (u * u + v * v > r2[j] * dz2))
+        return blocked
+
+    # most segments cross no stop: skip the test for the whole chunk then
+    zl = zs - z_frame
+    some = jnp.any((jnp.min(lo) <= zl) & (zl <= jnp.max(hi)))
+    return jax.lax.cond(some, test, lambda _: jnp.zeros(z0.shape, bool), None)
 
 
 def _grind(grinder, index, x, y):
@@ -176,6 +211,8 @@ def _trace_chunk(
         basis = (lam2, 1 / lam2, powers)
         medium = (lens.glass, lens.catalog, jnp.stack(ndvd_coefficients(lens.nd, lens.vd), -1))
     nrays = origins.shape[0]
+    # static: a lens without barrel stops compiles no check for them
+    barrel = (lens.barrel_z, lens.barrel_radius**2) if lens.num_barrel_stops else None
     carry = (
         origins[:, 0],
         origins[:, 1],
@@ -204,7 +241,7 @@ def _trace_chunk(
         record_path,
         (implicit, certify),
         basis,
-        (lens.stop, aperture, grinder),
+        (lens.stop, aperture, grinder, barrel),
         cr,
         s,
     )
@@ -218,6 +255,11 @@ def _trace_chunk(
     t = jnp.where(ok, -z / jnp.where(ok, dz, 1), 0)
     alive = (fail == 0) & ok
     fail = jnp.where((fail == 0) & ~ok, st.MISSED + 8 * (lens.num_surfaces + 1), fail)
+    if barrel is not None:  # a barrel stop behind the last surface: reported at surface S
+        p1 = (x + t * dx, y + t * dy, jnp.zeros_like(z))  # on the image plane exactly
+        blocked = alive & _barrel_blocks(barrel, lens.image_z, (x, y, z), p1)
+        fail = jnp.where(blocked, st.VIGNETTED + 8 * (lens.num_surfaces + 1), fail)
+        alive = alive & ~blocked
     status = jnp.where(fail == 0, status, fail % 8)
     where_failed = fail // 8 - 1
     x, y = jnp.where(alive, x + t * dx, x), jnp.where(alive, y + t * dy, y)
@@ -293,6 +335,13 @@ def trace(
             hit (local frame, mm): (dsx, dsy) is added to the surface slope (dz/dx,
             dz/dy) before the normal is formed and t multiplies the ray's transmission
             (dust). Differentiable in the grinder's parameters.
+
+    Barrel stops (`LensSystem.barrel_z`, `barrel_radius`: mechanical apertures from the
+    prescription's `barrel:` list) vignette a ray whose straight segment between two of
+    its consecutive points (start, surface hits, image plane) crosses a stop's plane
+    farther from the axis than its radius: status VIGNETTED with `surface` the surface the
+    segment leads to (a stop between surfaces i and i + 1 reports i + 1; S, the number of
+    surfaces, for the segment to the image plane).
 
     Returns:
         `TraceResult` at the image plane, global frame, with a per-ray status.
