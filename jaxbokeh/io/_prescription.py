@@ -179,7 +179,8 @@ def parse_prescription(data: Any, source: str = "<mapping>") -> Prescription:
     for key in data:
         if key not in _TOP_KEYS | _INFO_TOP_KEYS:
             allowed = ", ".join(sorted(_TOP_KEYS))
-            problems.append(f"{key}: unknown top-level key (allowed: {allowed})")
+            shown = key if isinstance(key, str) and len(key) <= 60 else show_value(key, 60)
+            problems.append(f"{shown}: unknown top-level key (allowed: {allowed})")
     if "units" in data and data["units"] != "mm":
         problems.append(
             f"units: lengths must be in mm (convert the file), got {_show(data['units'])}"
@@ -228,6 +229,10 @@ def parse_prescription(data: Any, source: str = "<mapping>") -> Prescription:
     parsed = isinstance(raw, list) and len(surfaces) == len(raw)
     barrel = _parse_barrel(data.get("barrel"), surfaces if parsed else [], problems)
     name = data.get("name", pathlib.Path(source).stem)
+    if not isinstance(name, str | int | float) or isinstance(name, bool) or not str(name).strip():
+        problems.append(f"name: expected a text name, got {_show(name)}")
+    elif len(str(name)) > 200:
+        problems.append(f"name: at most 200 characters, got {_show(name)}")
     if problems:
         raise PrescriptionError(source, problems)
     _warn_unused_glass(source, notes)
