@@ -8,6 +8,7 @@ import copy
 import dataclasses
 import math
 import pathlib
+import warnings
 
 import pytest
 import yaml
@@ -54,7 +55,17 @@ def test_config_lens_files_load(path):
 @pytest.mark.skipif(not SHARED_LENSES.is_dir(), reason=f"{SHARED_LENSES} not present (CI clone)")
 @pytest.mark.parametrize("path", _yaml_files(SHARED_LENSES), ids=lambda p: p.stem)
 def test_shared_lens_files_load(path):
-    _check_loaded(load_prescription(path), path)
+    # the shared originals do not carry our `not_in_catalogs` marks: a file whose glass
+    # names are newer than the catalogs must say so once (GlassWarning), the others never
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        pres = load_prescription(path)
+    marked = (CONFIG_LENSES / path.name).is_file() and any(
+        s.not_in_catalogs for s in load_prescription(CONFIG_LENSES / path.name).surfaces
+    )
+    glass = [w for w in seen if issubclass(w.category, jaxbokeh.io.GlassWarning)]
+    assert len(glass) == (1 if marked else 0), [str(w.message) for w in seen]
+    _check_loaded(pres, path)
 
 
 def test_there_are_lens_files():
