@@ -66,7 +66,6 @@ def _median(fn, repeat: int) -> tuple[float, list[float]]:
 
 
 def run(lenses, grids, repeat):
-    import warnings
 
     import equinox as eqx
     import jax
@@ -77,7 +76,6 @@ def run(lenses, grids, repeat):
     from jaxbokeh.io._render_run import setup_render
     from jaxbokeh.render import entrance_grid, rasterize
 
-    warnings.simplefilter("ignore", jb.io.GlassWarning)
 
     @eqx.filter_jit
     def traced(lens, rays, solver, aperture):

@@ -34,7 +34,6 @@ def _best(fn, repeat):
 
 
 def run(grid: int, repeat: int):
-    import warnings
 
     import jax
 
@@ -44,7 +43,6 @@ def run(grid: int, repeat: int):
 
     import jaxbokeh as jb
 
-    warnings.simplefilter("ignore", jb.io.GlassWarning)
     rows = []
     for path in sorted((ROOT / "configs" / "lenses").glob("*.yaml")):
         ref_lens = jb.load_lens(path, jnp.float64)

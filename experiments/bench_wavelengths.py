@@ -38,7 +38,6 @@ def _best(fn, repeat):
 
 
 def run(grid: int, repeat: int):
-    import warnings
 
     import equinox as eqx
     import jax
@@ -47,7 +46,6 @@ def run(grid: int, repeat: int):
 
     import jaxbokeh as jb
 
-    warnings.simplefilter("ignore", jb.io.GlassWarning)
     rows = []
     for name in LENSES:
         lens = jb.load_lens(ROOT / "configs" / "lenses" / f"{name}.yaml")

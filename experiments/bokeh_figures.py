@@ -56,15 +56,12 @@ def _passed(setup, n: int) -> int:
 
 
 def render_all(lenses, rays: int):
-    import warnings
 
     import numpy as np
 
-    import jaxbokeh as jb
     from jaxbokeh.io._render_config import load_render_config
     from jaxbokeh.io._render_run import render_config, setup_render
 
-    warnings.simplefilter("ignore", jb.io.GlassWarning)
     out = {}
     for lens_key in lenses:
         for kind in KINDS:

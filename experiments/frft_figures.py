@@ -93,13 +93,10 @@ def _blur_diameter(image, pitch: float) -> float:
 
 
 def render_texture(rays: int):
-    import warnings
 
-    import jaxbokeh as jb
     from jaxbokeh.io._render_config import load_render_config
     from jaxbokeh.io._render_run import render_config, setup_render
 
-    warnings.simplefilter("ignore", jb.io.GlassWarning)
     cfg = load_render_config(CONFIG, rays=rays)
     setup = setup_render(cfg)
     image, seconds = render_config(setup, progress=False)

@@ -52,15 +52,12 @@ def radial_profile(image, sensor, mask):
 
 
 def render_lens(key: str, rays: int | None):
-    import warnings
 
     import numpy as np
 
-    from jaxbokeh.io import GlassWarning
     from jaxbokeh.io._render_config import load_render_config
     from jaxbokeh.io._render_run import render_config, setup_render
 
-    warnings.simplefilter("ignore", GlassWarning)
     path = ROOT / "configs" / "bokeh" / f"{key}_on_axis_grinder.yaml"
     cfg = load_render_config(path, rays=rays)
     setup = setup_render(cfg)

@@ -19,7 +19,6 @@ import argparse
 import dataclasses
 import json
 import pathlib
-import warnings
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 VARIANTS = (
@@ -35,11 +34,9 @@ def run(config: pathlib.Path, rays: int | None, noise: float | None) -> dict:
     import jax
     import numpy as np
 
-    from jaxbokeh.io import GlassWarning
     from jaxbokeh.io._render_config import load_render_config
     from jaxbokeh.io._render_run import build_grinder, render_config, setup_render
 
-    warnings.simplefilter("ignore", GlassWarning)
     cfg = load_render_config(config, rays=rays)
     if noise is not None:
         cfg = dataclasses.replace(
