@@ -36,6 +36,7 @@ import math
 import pathlib
 
 from jaxbokeh.io._errors import InputError, show_value
+from jaxbokeh.io._lens_io import WAVELENGTH_RANGE_NM
 from jaxbokeh.io._yaml import YamlError, read_yaml
 
 __all__ = [
@@ -56,7 +57,8 @@ FRFT_SIZE_MAX = 8192  # FrFT array side: sensor pixels x pad
 GRINDER_RESOLUTION_MIN, GRINDER_RESOLUTION_MAX = 16, 4096  # normal-map side per surface
 SOLVER_ITERATIONS_MAX = 64  # as in lens files
 # physical ranges
-WAVELENGTH_MIN_NM, WAVELENGTH_MAX_NM = 200.0, 3000.0  # where the glass formulas hold
+# where the glass formulas and the nd/vd model hold: one range for the CLI and configs
+WAVELENGTH_MIN_NM, WAVELENGTH_MAX_NM = WAVELENGTH_RANGE_NM
 FIELD_MAX_DEG = 89.0  # |light.field_deg| < this
 ANGLE_MAX_DEG = 360.0  # |azimuth_deg|, |rotation_deg|
 DISTANCE_MAX_MM = 1e9  # finite object and light distances (1000 km; beyond: .inf)
