@@ -136,7 +136,7 @@ def test_cli_trace_solver_choice(tmp_path, lens_dir, capsys):
     capsys.readouterr()
     assert main(["trace", str(lens), "--grid", "4", "--out", str(tmp_path / "x.npz"),
                  "--iterations", "-1"]) == 2  # fmt: skip
-    assert "--iterations must be >= 0, got -1" in capsys.readouterr().err
+    assert "--iterations must lie in 0..64, got -1" in capsys.readouterr().err
 
 
 def test_a_lens_file_can_name_its_solver(tmp_path, lens_dir, capsys):
