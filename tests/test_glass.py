@@ -16,8 +16,6 @@ from jaxbokeh.cli import main
 from jaxbokeh.glass import C_LINE_NM, D_LINE_NM, F_LINE_NM, coefficient_index, ndvd_index
 from jaxbokeh.io._glass_catalog import VENDORS, GlassError, _index, find_glass, glass_from_file
 
-pytest.importorskip("refractiveindex", reason="the glass catalogs ship in 'refractiveindex'")
-
 DATA = pathlib.Path(__file__).parent / "data"
 
 

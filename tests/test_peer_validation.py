@@ -33,7 +33,6 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-import os
 import pathlib
 import types
 
@@ -41,6 +40,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from _peers import OPTILAND, RAYOPTICS, require as _peer
 
 import jaxbokeh as jb
 from jaxbokeh.surfaces._numpy_sag import sag_numpy
@@ -74,19 +74,6 @@ LENGTH_ATOL = 1e-12  # mm, for first-order lengths near 0 (a pupil on the first 
 RAY_TOL = 1e-9  # mm (positions, optical paths) and direction cosines
 RIM_TOL = 1e-9  # mm: a ray kept by one tracer only must pass this close to a rim
 MIN_RAYS = 50  # rays kept by both tracers, per lens
-
-RAYOPTICS = "ray-optics is not installed (README test command: pip install --no-deps rayoptics)"
-OPTILAND = "Optiland is not installed (the `test` extra brings it)"
-
-
-def _peer(module: str, why: str):
-    """Import a peer; skip where it is missing, except under CI, where that fails."""
-    if os.environ.get("CI"):
-        try:
-            return __import__(module)
-        except ImportError as e:
-            pytest.fail(f"{why}: {e}")
-    return pytest.importorskip(module, reason=why)
 
 # geometry and nd: a SurfaceSpec with only these is non-dispersive (index nd everywhere)
 _KEEP = ("radius", "thickness", "nd", "semi_diameter", "conic", "aspheric", "stop", "label")

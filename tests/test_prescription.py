@@ -18,7 +18,7 @@ from jaxbokeh import PrescriptionError, load_prescription, parse_prescription
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 CONFIG_LENSES = ROOT / "configs" / "lenses"
-SHARED_LENSES = ROOT.parent / "shared" / "lenses"  # absent in the CI clone
+SHARED_LENSES = ROOT.parent / "shared" / "lenses"  # absent in a bare clone
 
 
 def _yaml_files(directory: pathlib.Path) -> list[pathlib.Path]:
@@ -51,8 +51,12 @@ def test_config_lens_files_load(path):
     _check_loaded(load_prescription(path), path)
 
 
-# ../shared exists in development checkouts only; the copies in configs/lenses are tested always
-@pytest.mark.skipif(not SHARED_LENSES.is_dir(), reason=f"{SHARED_LENSES} not present (CI clone)")
+# ../shared lies beside development checkouts and CI's clone; the copies in configs/lenses
+# are tested always
+@pytest.mark.skipif(
+    not SHARED_LENSES.is_dir(),
+    reason=f"{SHARED_LENSES} not present: a bare clone without the project's shared data",
+)
 @pytest.mark.parametrize("path", _yaml_files(SHARED_LENSES), ids=lambda p: p.stem)
 def test_shared_lens_files_load(path):
     # the shared originals do not carry our `not_in_catalogs` marks: a file whose glass
@@ -72,8 +76,10 @@ def test_there_are_lens_files():
     assert len(_yaml_files(CONFIG_LENSES)) >= 10
 
 
-# ../shared exists in development checkouts only; the copies in configs/lenses are tested always
-@pytest.mark.skipif(not SHARED_LENSES.is_dir(), reason=f"{SHARED_LENSES} not present (CI clone)")
+@pytest.mark.skipif(
+    not SHARED_LENSES.is_dir(),
+    reason=f"{SHARED_LENSES} not present: a bare clone without the project's shared data",
+)
 def test_config_copies_match_shared_lenses():
     """configs/lenses (what CI tests) must describe the same lenses as the shared originals."""
     shared = {p.name: p for p in _yaml_files(SHARED_LENSES)}

@@ -29,6 +29,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from _peers import OPTILAND, require as require_peer
 from reference_tracer import intersect, trace_reference
 
 import jaxbokeh as jb
@@ -173,8 +174,7 @@ OPTILAND_LENSES = ["canon_rf50_f1.2L_US20190265441_ex2", "sony_fe55_f1.8_za_US20
 
 @pytest.mark.parametrize("name", OPTILAND_LENSES)
 def test_float64_matches_optiland(name):
-    # Optiland is an optional peer (never a dependency): CI has none, developers may
-    pytest.importorskip("optiland", reason="Optiland is an optional peer: pip install optiland")
+    require_peer("optiland", OPTILAND)  # the `test` extra brings it; under CI never skipped
     from optiland_peer import optiland_trace
 
     p, o, d, ref, res = _case(name)
