@@ -60,6 +60,8 @@ _REJECT = {
 }
 # keywords that need a value, and how many tokens after the keyword
 _NEEDS = {"CURV": 1, "DISZ": 1, "DIAM": 1, "CONI": 1, "PARM": 2, "GLAS": 1, "TYPE": 1}
+_ONCE = {*_NEEDS, "COMM"}  # keywords a surface may state only once (PARM: once per number)
+_FIELDS = {"CURV": "curv", "DIAM": "diam", "CONI": "coni"}  # a plain number into a _Surf field
 _NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
 _CONTROL = re.compile(r"[\x00-\x08\x0b-\x1f\x7f]")
 # which keyword a prescription key comes from (to name the line of a later problem)
@@ -272,7 +274,7 @@ def _surface_line(cur: _Surf, key: str, tok: list[str], line: str, lineno: int, 
     if len(tok) <= _NEEDS.get(key, 0):
         raise _fail(at, f"{key} needs {_NEEDS[key]} value(s), got {show_value(line)}")
     slot = f"PARM {tok[1]}" if key == "PARM" else key
-    if slot in cur.lines and key in _NEEDS | {"COMM": 1}:
+    if slot in cur.lines and key in _ONCE:
         raise _fail(
             at,
             f"{slot} is given twice in surface {cur.index} (lines "
@@ -288,15 +290,11 @@ def _surface_line(cur: _Surf, key: str, tok: list[str], line: str, lineno: int, 
                 f"surface type {show_value(tok[1])} is not supported (only STANDARD and EVENASPH)",
             )
         cur.type = kind
-    elif key == "CURV":
-        cur.curv = _number(tok[1], key, at)
+    elif key in _FIELDS:
+        setattr(cur, _FIELDS[key], _number(tok[1], key, at))
     elif key == "DISZ":
         inf = tok[1].upper() in ("INFINITY", "INF")
         cur.disz = math.inf if inf else _number(tok[1], key, at)
-    elif key == "DIAM":
-        cur.diam = _number(tok[1], key, at)
-    elif key == "CONI":
-        cur.coni = _number(tok[1], key, at)
     elif key == "PARM":
         if not re.fullmatch(r"\d{1,3}", tok[1]):
             raise _fail(at, f"PARM expects an integer parameter number, got {show_value(tok[1])}")
@@ -411,12 +409,6 @@ def _to_mapping(surfs: list[_Surf], s: float, source: str) -> dict:
             "material": None,
             "stop": z.stop,
         }
-        for key in ("radius", "thickness", "semi_diameter"):
-            if surf[key] is not None and not math.isfinite(surf[key]):
-                raise ZemaxError(
-                    source,
-                    f"{z.where(_KEY_OF[key])}: {_KEY_OF[key]} gives a {key} of {surf[key]!r} mm",
-                )
         if z.type == "EVENASPH":
             big = [n for n, a in z.parm.items() if n > MAX_PARM and a]
             if big:
