@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from jaxbokeh.io._errors import InputError, show_value
-from jaxbokeh.io._yaml import YamlError, read_yaml
+from jaxbokeh.io._yaml import YamlError, read_yaml, yaml_number
 
 __all__ = [
     "GlassWarning",
@@ -261,13 +261,10 @@ def _number(
     v = m[key]
     if v is None and allow_none:
         return None
-    if isinstance(v, bool) or not isinstance(v, int | float):
+    x = yaml_number(v)
+    if x is None:
         problems.append(f"{path}: expected a number, got {_show(v)}")
         return None
-    try:
-        x = float(v)
-    except OverflowError:  # an integer of hundreds of digits
-        x = math.inf
     if not math.isfinite(x):
         problems.append(f"{path}: expected a finite number, got {show_value(v)}")
         return None

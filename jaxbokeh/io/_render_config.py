@@ -37,7 +37,7 @@ import pathlib
 
 from jaxbokeh.io._errors import InputError, show_value
 from jaxbokeh.io._lens_io import WAVELENGTH_RANGE_NM
-from jaxbokeh.io._yaml import YamlError, read_yaml
+from jaxbokeh.io._yaml import YamlError, read_yaml, yaml_number
 
 __all__ = [
     "RenderConfig",
@@ -181,14 +181,11 @@ def _number(path, key, value, *, positive=False, allow_inf=False, integer=False)
     """A finite number (or .inf where allowed); an integer where asked (not 2.5, not 2.0)."""
     if isinstance(value, str) and value.strip().lower() in ("inf", ".inf", "infinity"):
         value = math.inf
-    if isinstance(value, bool) or not isinstance(value, int | float):
+    x = yaml_number(value)
+    if x is None:
         raise _err(path, key, value, "expected a number")
     if integer and not isinstance(value, int):
         raise _err(path, key, value, "expected an integer")
-    try:
-        x = float(value)
-    except OverflowError:  # an integer of hundreds of digits
-        x = math.inf
     if math.isnan(x) or (math.isinf(x) and not (allow_inf and x > 0)):
         raise _err(path, key, value, "expected a finite number")
     if positive and x <= 0:

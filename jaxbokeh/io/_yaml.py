@@ -21,6 +21,7 @@ line and column; `YamlError` names the file, and the callers turn it into their 
 from __future__ import annotations
 
 import dataclasses
+import math
 import pathlib
 import re
 from typing import Any
@@ -37,6 +38,7 @@ __all__ = [
     "YamlError",
     "parse_yaml",
     "read_yaml",
+    "yaml_number",
 ]
 
 MAX_YAML_BYTES = 4 * 1024 * 1024  # a lens data sheet is a few kB
@@ -176,14 +178,14 @@ def parse_yaml(
         loader = _BoundedLoader(text, max_depth, max_nodes)  # checks the characters
         node = loader.get_single_node()
         duplicates: list[str] = []
-        find_duplicate_keys(loader, node, "", duplicates, set())
+        _find_duplicate_keys(loader, node, "", duplicates, set())
         data = None if node is None else loader.construct_document(node)
     except _Refused as e:
         raise YamlError(source, f"refused YAML at {_where(e.mark)}: {e.why}") from None
     except RecursionError:  # a limit above Python's stack; kept as a clean error
         raise YamlError(source, "refused YAML: nested too deeply to read") from None
     except yaml.YAMLError as e:
-        raise YamlError(source, yaml_problem(e, text)) from None
+        raise YamlError(source, _yaml_problem(e, text)) from None
     except (ValueError, OverflowError) as e:  # a scalar its constructor refuses
         raise YamlError(source, f"not valid YAML: a value cannot be read: {e}") from None
     finally:
@@ -192,13 +194,25 @@ def parse_yaml(
     return YamlDocument(data, tuple(duplicates))
 
 
+def yaml_number(value: Any) -> float | None:
+    """A read YAML value as a float, or None where it is not a number (`true`/`false` are
+    not); an integer too large for a float (hundreds of digits) is inf, which the caller's
+    finiteness check then refuses by name."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return None
+    try:
+        return float(value)
+    except OverflowError:
+        return math.inf
+
+
 def _where(mark) -> str:
     return f"line {mark.line + 1}, column {mark.column + 1}"
 
 
-def yaml_problem(e: yaml.YAMLError, text: str | None = None) -> str:
+def _yaml_problem(e: yaml.YAMLError, text: str) -> str:
     """One line: where the YAML reader stopped and why (its own text spans several lines)."""
-    if isinstance(e, yaml.reader.ReaderError) and text is not None:
+    if isinstance(e, yaml.reader.ReaderError):
         line = text.count("\n", 0, e.position)
         column = e.position - (text.rfind("\n", 0, e.position) + 1)
         return (
@@ -209,15 +223,15 @@ def yaml_problem(e: yaml.YAMLError, text: str | None = None) -> str:
         )
     if not isinstance(e, yaml.MarkedYAMLError) or e.problem_mark is None:
         return f"not valid YAML: {' '.join(str(e).split())}"
-    text = f"not valid YAML at {_where(e.problem_mark)}: {e.problem}"
+    msg = f"not valid YAML at {_where(e.problem_mark)}: {e.problem}"
     if e.context:
         c = e.context_mark
         where = f" started at {_where(c)}" if c is not None else ""
-        text += f" ({e.context}{where})"
-    return text
+        msg += f" ({e.context}{where})"
+    return msg
 
 
-def find_duplicate_keys(loader, node, path: str, out: list[str], seen: set[int]) -> None:
+def _find_duplicate_keys(loader, node, path: str, out: list[str], seen: set[int]) -> None:
     """Report keys given twice in one mapping (YAML itself silently keeps the last one);
     each node once (aliased nodes are reported at their first path)."""
     if node is None or id(node) in seen:
@@ -225,7 +239,7 @@ def find_duplicate_keys(loader, node, path: str, out: list[str], seen: set[int])
     seen.add(id(node))
     if isinstance(node, yaml.SequenceNode):
         for i, item in enumerate(node.value):
-            find_duplicate_keys(loader, item, f"{path}[{i}]", out, seen)
+            _find_duplicate_keys(loader, item, f"{path}[{i}]", out, seen)
     elif isinstance(node, yaml.MappingNode):
         first: dict[Any, yaml.Node] = {}
         for key_node, value_node in node.value:
@@ -244,7 +258,7 @@ def find_duplicate_keys(loader, node, path: str, out: list[str], seen: set[int])
                     f" and {_show_node(value_node)} (line {value_node.start_mark.line + 1}); "
                     f"give it once"
                 )
-            find_duplicate_keys(loader, value_node, where, out, seen)
+            _find_duplicate_keys(loader, value_node, where, out, seen)
 
 
 def _show_node(n: yaml.Node) -> str:
