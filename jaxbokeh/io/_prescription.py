@@ -544,8 +544,7 @@ def _parse_aspheric(a: Any, path: str, problems: list[str]) -> dict[int, float]:
         power = int(m.group(1)) if m else -1
         if power < 1 or power > _MAX_POWER:
             problems.append(
-                f"{path}.{name}: power must be an integer in 1..{_MAX_POWER}, "
-                f"got {show_value(key)}"
+                f"{path}.{name}: power must be an integer in 1..{_MAX_POWER}, got {show_value(key)}"
             )
             continue
         if power in keys:

@@ -116,7 +116,13 @@ _SUB = {
     "focus": {"object_distance_mm", "defocus_mm", "method"},
     "light": {"field_deg", "distance_mm", "azimuth_deg", "position_mm"},
     "aperture": {
-        "shape", "blades", "rotation_deg", "blade_curvature", "radius_mm", "softness_mm", "file",
+        "shape",
+        "blades",
+        "rotation_deg",
+        "blade_curvature",
+        "radius_mm",
+        "softness_mm",
+        "file",
     },  # fmt: skip
     "sensor": {"pixels", "size_mm", "centre_mm"},
     "solver": {"method", "iterations"},
@@ -272,9 +278,17 @@ def _focus(path, raw):
         object_distance_mm=_distance(
             path, "focus.object_distance_mm", f.get("object_distance_mm", math.inf)
         ),
-        defocus_mm=_within(path, "focus.defocus_mm", f.get("defocus_mm", 0.0),
-                           -DEFOCUS_MAX_MM, DEFOCUS_MAX_MM, open_lo=True, open_hi=True,
-                           unit="mm", limit="DEFOCUS_MAX_MM"),  # fmt: skip
+        defocus_mm=_within(
+            path,
+            "focus.defocus_mm",
+            f.get("defocus_mm", 0.0),
+            -DEFOCUS_MAX_MM,
+            DEFOCUS_MAX_MM,
+            open_lo=True,
+            open_hi=True,
+            unit="mm",
+            limit="DEFOCUS_MAX_MM",
+        ),  # fmt: skip
         method=method,
     )
 
@@ -306,8 +320,14 @@ def _light(path, raw):
     return dict(
         field_deg=field,
         distance_mm=_distance(path, "light.distance_mm", li.get("distance_mm", math.inf)),
-        azimuth_deg=_within(path, "light.azimuth_deg", li.get("azimuth_deg", 90.0),
-                            -ANGLE_MAX_DEG, ANGLE_MAX_DEG, unit="degrees"),  # fmt: skip
+        azimuth_deg=_within(
+            path,
+            "light.azimuth_deg",
+            li.get("azimuth_deg", 90.0),
+            -ANGLE_MAX_DEG,
+            ANGLE_MAX_DEG,
+            unit="degrees",
+        ),  # fmt: skip
     )
 
 
@@ -496,9 +516,15 @@ def load_render_config(path: str | pathlib.Path, rays: int | None = None) -> Ren
         path=path,
         name=_name(path, raw),
         lens=_resolve(path, "lens", raw["lens"]),
-        wavelength_nm=_within(path, "wavelength_nm", raw.get("wavelength_nm", 587.5618),
-                              WAVELENGTH_MIN_NM, WAVELENGTH_MAX_NM, unit="nm",
-                              limit="WAVELENGTH_MIN_NM, WAVELENGTH_MAX_NM"),  # fmt: skip
+        wavelength_nm=_within(
+            path,
+            "wavelength_nm",
+            raw.get("wavelength_nm", 587.5618),
+            WAVELENGTH_MIN_NM,
+            WAVELENGTH_MAX_NM,
+            unit="nm",
+            limit="WAVELENGTH_MIN_NM, WAVELENGTH_MAX_NM",
+        ),  # fmt: skip
         focus=_focus(path, raw),
         light=_light(path, raw),
         aperture=_aperture(path, raw),
