@@ -150,20 +150,20 @@ def _barrel_blocks(barrel, z_frame, p0, p1):
     """
     zs, r2 = barrel
     (x0, y0, z0), (x1, y1, z1) = p0, p1
-    lo, hi, dz = jnp.minimum(z0, z1), jnp.maximum(z0, z1), z1 - z0
-    ex, ey, dz2 = x1 - x0, y1 - y0, dz * dz
+    lo, hi = jnp.minimum(z0, z1), jnp.maximum(z0, z1)
+    zl = zs - z_frame  # the stops' planes in the points' frame
 
     def test(_):
+        dz = z1 - z0
+        ex, ey, dz2 = x1 - x0, y1 - y0, dz * dz
         blocked = jnp.zeros(z0.shape, bool)
         for j in range(zs.shape[0]):  # static and few: one fused elementwise test per stop
-            zl = zs[j] - z_frame
-            f = zl - z0
+            f = zl[j] - z0
             u, v = x0 * dz + f * ex, y0 * dz + f * ey
-            blocked = blocked | ((lo <= zl) & (zl <= hi) & (u * u + v * v > r2[j] * dz2))
+            blocked = blocked | ((lo <= zl[j]) & (zl[j] <= hi) & (u * u + v * v > r2[j] * dz2))
         return blocked
 
     # most segments cross no stop: skip the test for the whole chunk then
-    zl = zs - z_frame
     some = jnp.any((jnp.min(lo) <= zl) & (zl <= jnp.max(hi)))
     return jax.lax.cond(some, test, lambda _: jnp.zeros(z0.shape, bool), None)
 
@@ -255,14 +255,15 @@ def _trace_chunk(
     t = jnp.where(ok, -z / jnp.where(ok, dz, 1), 0)
     alive = (fail == 0) & ok
     fail = jnp.where((fail == 0) & ~ok, st.MISSED + 8 * (lens.num_surfaces + 1), fail)
+    ix, iy = x + t * dx, y + t * dy  # on the image plane
     if barrel is not None:  # a barrel stop behind the last surface: reported at surface S
-        p1 = (x + t * dx, y + t * dy, jnp.zeros_like(z))  # on the image plane exactly
+        p1 = (ix, iy, jnp.zeros_like(z))  # z on the image plane exactly
         blocked = alive & _barrel_blocks(barrel, lens.image_z, (x, y, z), p1)
         fail = jnp.where(blocked, st.VIGNETTED + 8 * (lens.num_surfaces + 1), fail)
         alive = alive & ~blocked
     status = jnp.where(fail == 0, status, fail % 8)
     where_failed = fail // 8 - 1
-    x, y = jnp.where(alive, x + t * dx, x), jnp.where(alive, y + t * dy, y)
+    x, y = jnp.where(alive, ix, x), jnp.where(alive, iy, y)
     z = jnp.where(alive, 0 * z, z)
     opl = jnp.where(alive, opl + n_last * t, opl)
     positions = jnp.stack([x, y, z + lens.image_z], -1)
