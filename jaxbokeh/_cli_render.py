@@ -5,14 +5,14 @@ from __future__ import annotations
 import pathlib
 import sys
 
+from jaxbokeh.io._render_config import RAYS_MAX, RAYS_MIN
+
 DEFAULT_RENDER = (
     pathlib.Path(__file__).resolve().parent.parent / "configs" / "bokeh" / "sony_fe55_on_axis.yaml"
 )
 
 
 def add_render_parser(sub) -> None:
-    from jaxbokeh.io._render_config import RAYS_MAX, RAYS_MIN
-
     r = sub.add_parser("render", help="render a bokeh texture from a YAML config (EXR + PNG)")
     r.add_argument(
         "config", nargs="?", default=str(DEFAULT_RENDER),
@@ -33,15 +33,13 @@ def add_render_parser(sub) -> None:
 
 
 def _cmd_render(args) -> int:
-    from jaxbokeh.io._render_config import RAYS_MAX, RAYS_MIN
+    from jaxbokeh.cli import _in_range, _usage
 
-    if args.rays is not None and not RAYS_MIN <= args.rays <= RAYS_MAX:
-        print(
-            f"jaxbokeh render: error: --rays must lie in {RAYS_MIN}..{RAYS_MAX}, got {args.rays} "
-            f"({float(args.rays) ** 2:.3g} rays; the limit is {RAYS_MAX**2:.3g})",
-            file=sys.stderr,
-        )
-        return 2
+    if args.rays is not None:
+        total = f"{float(args.rays) ** 2:.3g} rays; the limit is {RAYS_MAX**2:.3g}"
+        problems = _in_range("--rays", args.rays, RAYS_MIN, RAYS_MAX, total)
+        if problems:
+            return _usage("render", problems)
     import jax
 
     if args.x64:

@@ -17,6 +17,10 @@ import pathlib
 import sys
 import time
 
+from jaxbokeh.io._errors import InputError, show_value
+from jaxbokeh.io._lens_io import WAVELENGTH_RANGE_NM, wavelength_problem
+from jaxbokeh.io._render_config import RAYS_MAX, SOLVER_ITERATIONS_MAX
+
 DEFAULT_LENS = (
     pathlib.Path(__file__).resolve().parent.parent
     / "configs"
@@ -25,14 +29,18 @@ DEFAULT_LENS = (
 )
 
 
-# Limits of the command-line arguments (stated in --help, refused up front)
-GRID_MAX = 4096  # trace --grid N: N^2 rays (16.8 M: about 2.7 GB in float32)
-ITERATIONS_MAX = 64  # false-position evaluations per asphere (as a lens file's solver:)
+# Limits of the command-line arguments (stated in --help, refused up front); those shared
+# with render configs and lens files come from the readers
+GRID_MAX = RAYS_MAX  # trace --grid N: N^2 rays (16.8 M: about 2.7 GB in float32)
+ITERATIONS_MAX = SOLVER_ITERATIONS_MAX  # false-position evaluations per asphere
 DRAW_RAYS_MAX = 1001  # rays per meridional fan in draw
 DPI_RANGE = (10, 1000)  # draw --dpi
 FIGURE_PIXELS_MAX = 100_000_000  # draw: width x height of the PNG
 BYTES_PER_RAY = {False: 160, True: 256}  # measured peak of trace + .npz (float32, float64)
-WAVELENGTH_HELP = "wavelength in nm, 300..2500 (the glass formulas' range; default 587.5618)"
+WAVELENGTH_HELP = (
+    f"wavelength in nm, {WAVELENGTH_RANGE_NM[0]:g}..{WAVELENGTH_RANGE_NM[1]:g} "
+    "(the glass formulas' range; default 587.5618)"
+)
 
 
 def _finite(x) -> float | None:
@@ -52,57 +60,49 @@ def _usage(command: str, problems: list[str]) -> int:
     return 2
 
 
-def _in_range(name: str, value, lo, hi, unit: str = "") -> list[str]:
-    from jaxbokeh.io._errors import show_value
-
-    if value is None or lo <= value <= hi:
+def _problem(ok: bool, text: str, value, note: str = "") -> list[str]:
+    """No problem when `ok`; else one: `text`, the value shown shortened, then `(note)`."""
+    if ok:
         return []
-    return [f"{name} must lie in {lo:g}..{hi:g}{unit}, got {show_value(value)}"]
+    return [f"{text}, got {show_value(value)}" + (f" ({note})" if note else "")]
+
+
+def _in_range(name: str, value, lo, hi, note: str = "") -> list[str]:
+    """`value` (None: not given) in lo..hi, else a problem naming the range."""
+    return _problem(value is None or lo <= value <= hi, f"{name} must lie in {lo:g}..{hi:g}",
+                    value, note)  # fmt: skip
 
 
 def _wavelength(value) -> list[str]:
-    from jaxbokeh.io._lens_io import wavelength_problem
-
     why = wavelength_problem(value)
     return [f"--wavelength-nm: {why}"] if why else []
 
 
 def _field(value) -> list[str]:
-    from jaxbokeh.io._errors import show_value
-
-    if math.isfinite(value) and abs(value) < 90:
-        return []
-    return [f"--field-deg must be finite and within (-90, 90) deg, got {show_value(value)}"]
+    return _problem(math.isfinite(value) and abs(value) < 90,
+                    "--field-deg must be finite and within (-90, 90) deg", value)  # fmt: skip
 
 
 def _pitch(value) -> list[str]:
-    from jaxbokeh.io._errors import show_value
-
-    if math.isfinite(value) and value > 0:
-        return []
-    return [f"--pixel-pitch-um must be a finite number > 0, got {show_value(value)}"]
+    return _problem(math.isfinite(value) and value > 0,
+                    "--pixel-pitch-um must be a finite number > 0", value)  # fmt: skip
 
 
 def _object_distance(value) -> list[str]:
-    from jaxbokeh.io._errors import show_value
-
-    if value > 0:  # nan fails, inf passes
-        return []
-    return [f"--object-distance must be > 0 mm (finite, or inf), got {show_value(value)}"]
+    return _problem(value > 0,  # nan fails, inf passes
+                    "--object-distance must be > 0 mm (finite, or inf)", value)  # fmt: skip
 
 
 def _check_indices(lens_path, lens, wavelength_nm) -> None:
-    from jaxbokeh.io import InputError
-    from jaxbokeh.io._lens_io import wavelength_problem
-
     why = wavelength_problem(wavelength_nm, lens)
     if why:
         raise InputError(f"{lens_path}: --wavelength-nm: {why}")
 
 
-def _first_order64(pres, wavelength_nm: float, object_distance: float = math.inf):
+def _first_order64(pres, wavelength_nm: float, object_distance: float = math.inf, lens=None):
     """(paraxial data as Python floats, indices after each surface, proxy bracket widths)
-    in float64, whatever dtype the trace uses: a lens built under `jax.enable_x64`."""
+    in float64, whatever dtype the trace uses: a lens built under `jax.enable_x64`.
+    `lens`: `pres` already built, used when it is float64 (--x64) instead of a second build."""
     import jax
 
     try:
@@ -115,7 +115,8 @@ def _first_order64(pres, wavelength_nm: float, object_distance: float = math.inf
 
         from jaxbokeh.lens import lens_from_prescription, paraxial
 
-        lens = lens_from_prescription(pres, jnp.float64)
+        if lens is None or lens.dtype != jnp.float64:
+            lens = lens_from_prescription(pres, jnp.float64)
         px = paraxial(lens, wavelength_nm, object_distance)
         data = {k: float(v) for k, v in vars(px).items()}
         n_at = np.asarray(lens.indices(wavelength_nm), np.float64)
@@ -136,24 +137,26 @@ def _lens_summary(
         jax.config.update("jax_enable_x64", True)
     import numpy as np
 
-    from jaxbokeh.io import InputError, load_prescription
+    from jaxbokeh.io import load_prescription
+    from jaxbokeh.io._lens_io import index_problem
     from jaxbokeh.lens import lens_from_prescription
 
     pres = load_prescription(path)  # read and validated once
-    px, n_at, width = _first_order64(pres, wavelength_nm, object_distance)
-    bad = np.nonzero(~np.isfinite(n_at) | (n_at < 1))[0]
-    if bad.size:
-        i = int(bad[0])
-        raise InputError(
-            f"{path}: --wavelength-nm: {wavelength_nm:g} nm gives index {float(n_at[i])!r} "
-            f"after surfaces[{i}]"
-        )
+    asph = np.array([sp.is_aspheric for sp in pres.surfaces], bool)
+    lens = None  # built in the trace dtype only to tune it
+    if tune_pitch_um is not None and asph.any():
+        import jax.numpy as jnp
+
+        lens = lens_from_prescription(pres, jnp.float64 if x64 else jnp.float32)
+    px, n_at, width = _first_order64(pres, wavelength_nm, object_distance, lens)
+    why = index_problem(wavelength_nm, n_at)
+    if why:
+        raise InputError(f"{path}: --wavelength-nm: {why}")
     # undefined for an afocal lens (principal points: inf - inf) is null like infinity;
     # a NaN focal length or pupil is a broken lens, never printed
     nan = [k for k in ("efl", "bfl", "epd", "total_track") if math.isnan(px[k])]
     if nan:
         raise InputError(f"{path}: first-order data not a number: {', '.join(nan)}")
-    asph = np.array([sp.is_aspheric for sp in pres.surfaces], bool)
     media = []
     for i, sp in enumerate(pres.surfaces):
         if sp.nd == 1.0 and sp.glass is None and sp.vd is None:
@@ -163,12 +166,6 @@ def _lens_summary(
             "model": "catalog" if sp.catalog_glass else "nd_vd",
             "nd": sp.nd, "vd": sp.vd, "n": float(n_at[i]),
         })  # fmt: skip
-    tuning = None
-    if tune_pitch_um is not None and asph.any():  # tuned for the trace dtype
-        import jax.numpy as jnp
-
-        tuning = _tuning(lens_from_prescription(pres, jnp.float64 if x64 else jnp.float32),
-                         tune_pitch_um)  # fmt: skip
     first_order = (
         "efl", "bfl", "fno", "epd", "entrance_pupil_z", "total_track", "image_distance",
         "ffl", "front_principal_z", "rear_principal_z", "exit_pupil_z",
@@ -185,7 +182,7 @@ def _lens_summary(
         "wavelength_nm": wavelength_nm,
         **{k: _finite(px[k]) for k in first_order},
         "proxy_bracket_width_mm": {str(int(i)): float(width[i]) for i in np.nonzero(asph)[0]},
-        "tuning": tuning,
+        "tuning": None if lens is None else _tuning(lens, tune_pitch_um),
         "glass_source": pres.glass_source,
         "media": media,
         "load_notes": list(pres.notes),
@@ -194,10 +191,6 @@ def _lens_summary(
 
 
 def _tuning(lens, pitch_um):
-    import numpy as np
-
-    if pitch_um is None or not bool(np.any(np.asarray(lens.aspheric))):
-        return None
     from jaxbokeh.trace import tune_lens
 
     return tune_lens(lens, pixel_pitch_mm=pitch_um * 1e-3)[1].as_dict()
@@ -311,26 +304,20 @@ def _tune_line(report, seconds: float) -> str:
 
 
 def _trace_problems(args) -> list[str]:
-    from jaxbokeh.io._errors import show_value
-
     problems = []
     if (args.rays is None) == (args.grid is None):
         problems.append("give exactly one of --rays FILE or --grid N")
-    if args.grid is not None and not 1 <= args.grid <= GRID_MAX:
-        need = args.grid**2 * BYTES_PER_RAY[args.x64]
-        top = GRID_MAX**2 * BYTES_PER_RAY[args.x64]
-        problems.append(
-            f"--grid must lie in 1..{GRID_MAX}, got {args.grid}"
-            + (f" ({args.grid**2:.3g} rays, about {_gb(need)}; the limit is about {_gb(top)})"
-               if args.grid > GRID_MAX else "")
-        )  # fmt: skip
-    if args.iterations is not None and not 0 <= args.iterations <= ITERATIONS_MAX:
-        problems.append(f"--iterations must lie in 0..{ITERATIONS_MAX}, got {args.iterations}")
+    big = ""  # the memory a too large grid would need
+    if args.grid is not None and args.grid > GRID_MAX:
+        need, top = (n**2 * BYTES_PER_RAY[args.x64] for n in (args.grid, GRID_MAX))
+        big = f"{args.grid**2:.3g} rays, about {_gb(need)}; the limit is about {_gb(top)}"
+    problems += _in_range("--grid", args.grid, 1, GRID_MAX, big)
+    problems += _in_range("--iterations", args.iterations, 0, ITERATIONS_MAX)
     problems += _wavelength(args.wavelength_nm) + _field(args.field_deg)
     problems += _pitch(args.pixel_pitch_um)
-    if pathlib.Path(args.out).suffix.lower() != ".npz":
-        # np.savez would silently append '.npz' to any other name
-        problems.append(f"--out must name a .npz file, got {show_value(args.out)}")
+    # np.savez would silently append '.npz' to any other name
+    problems += _problem(pathlib.Path(args.out).suffix.lower() == ".npz",
+                         "--out must name a .npz file", args.out)  # fmt: skip
     return problems
 
 
@@ -351,7 +338,7 @@ def _cmd_trace(args) -> int:
     import jax.numpy as jnp
     import numpy as np
 
-    from jaxbokeh.io import InputError, load_prescription, load_rays
+    from jaxbokeh.io import load_prescription, load_rays
     from jaxbokeh.io._lens_io import MAX_RAYS
     from jaxbokeh.lens import lens_from_prescription
     from jaxbokeh.solvers import make_solver
@@ -365,7 +352,7 @@ def _cmd_trace(args) -> int:
     _check_indices(args.lens, lens, args.wavelength_nm)
     image_z = sum(sp.thickness for sp in pres.surfaces)  # float64 (the data sheet's values)
     if args.focus:
-        px, _, _ = _first_order64(pres, args.wavelength_nm)
+        px, _, _ = _first_order64(pres, args.wavelength_nm, lens=lens)
         if not math.isfinite(px["bfl"]):
             raise InputError(
                 f"{args.lens}: --focus: the paraxial focus is at infinity (EFL "
@@ -447,13 +434,10 @@ def _parse_fields(text: str) -> tuple[float, ...]:
 
 
 def _cmd_draw(args) -> int:
-    from jaxbokeh.io._errors import show_value
-
-    problems = []
-    if pathlib.Path(args.out).suffix.lower() != ".png":
-        problems.append(f"-o must name a .png file, got {show_value(args.out)}")
-    if not 1 <= args.rays <= DRAW_RAYS_MAX:
-        problems.append(f"--rays must be >= 1 and at most {DRAW_RAYS_MAX}, got {args.rays}")
+    problems = _problem(pathlib.Path(args.out).suffix.lower() == ".png",
+                        "-o must name a .png file", args.out)  # fmt: skip
+    problems += _problem(1 <= args.rays <= DRAW_RAYS_MAX,
+                         f"--rays must be >= 1 and at most {DRAW_RAYS_MAX}", args.rays)  # fmt: skip
     problems += _in_range("--dpi", args.dpi, *DPI_RANGE)
     if problems:
         return _usage("draw", problems)
@@ -466,7 +450,7 @@ def _cmd_draw(args) -> int:
         jax.config.update("jax_enable_x64", True)
     import jax.numpy as jnp
 
-    from jaxbokeh.io import InputError, load_prescription
+    from jaxbokeh.io import load_prescription
     from jaxbokeh.io._plot import MatplotlibMissing, lens_figure
     from jaxbokeh.lens import lens_from_prescription
     from jaxbokeh.trace import focus
@@ -476,7 +460,7 @@ def _cmd_draw(args) -> int:
     lens = lens_from_prescription(pres, dtype)
     image_distance = pres.surfaces[-1].thickness
     if args.focus != "none":
-        px, _, _ = _first_order64(pres, 587.5618)
+        px, _, _ = _first_order64(pres, 587.5618, lens=lens)
         if not math.isfinite(px["bfl"]):
             raise InputError(
                 f"{args.lens}: --focus {args.focus}: the paraxial focus is at infinity (EFL "
@@ -511,11 +495,12 @@ def _cmd_convert(args) -> int:
     import yaml
 
     from jaxbokeh.io import load_prescription, prescription_to_mapping
-    from jaxbokeh.io._errors import show_value
     from jaxbokeh.io._outputs import atomic_paths, check_output_file
 
-    if pathlib.Path(args.out).suffix.lower() not in (".yaml", ".yml"):
-        return _usage("convert", [f"OUT must be a .yaml file, got {show_value(args.out)}"])
+    problems = _problem(pathlib.Path(args.out).suffix.lower() in (".yaml", ".yml"),
+                        "OUT must be a .yaml file", args.out)  # fmt: skip
+    if problems:
+        return _usage("convert", problems)
     out = check_output_file(args.out, "OUT")  # before reading the lens
     pres = load_prescription(args.lens)
     data = prescription_to_mapping(pres)
@@ -656,8 +641,6 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
-    from jaxbokeh.io import InputError
-
     try:
         return args.func(args)
     except InputError as e:

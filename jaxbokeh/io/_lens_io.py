@@ -42,17 +42,19 @@ def wavelength_problem(wavelength_nm, lens: LensSystem | None = None) -> str | N
     w = float(wavelength_nm)
     if not lo <= w <= hi:
         return f"expected a wavelength in {lo:g}..{hi:g} nm, got {show_value(w)}"
-    if lens is None:
-        return None
-    n = np.asarray(lens.indices(w), np.float64)
+    why = None if lens is None else index_problem(w, lens.indices(w))
+    return None if why is None else f"{why} (outside its glass formula's range)"
+
+
+def index_problem(wavelength_nm, indices) -> str | None:
+    """Why `indices` (the index after each surface at `wavelength_nm`) cannot be traced: the
+    first that is not finite or below 1; or None."""
+    n = np.asarray(indices, np.float64)
     bad = np.nonzero(~np.isfinite(n) | (n < 1))[0]
-    if bad.size:
-        i = int(bad[0])
-        return (
-            f"{w:g} nm gives index {float(n[i])!r} after surfaces[{i}] (outside its glass "
-            f"formula's range)"
-        )
-    return None
+    if not bad.size:
+        return None
+    i = int(bad[0])
+    return f"{float(wavelength_nm):g} nm gives index {float(n[i])!r} after surfaces[{i}]"
 
 
 def load_rays(
