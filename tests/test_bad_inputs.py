@@ -21,11 +21,11 @@ import json
 import os
 import pathlib
 import resource
-import signal
 import sys
 import traceback
 
 import pytest
+from _time_limit import Hang, time_limit
 
 from jaxbokeh.cli import main
 from jaxbokeh.io import InputError
@@ -36,24 +36,6 @@ TIME_LIMIT_S = 30  # per case: any bad input must be refused well within this
 MEMORY_HEADROOM = 6 << 30  # bytes of address space a case may add (refusals need none)
 MAX_LINE = 400  # characters per message line: values are shown short
 MAX_MESSAGE = 20_000  # characters of stderr in all
-
-
-class CaseTimeout(BaseException):
-    """Raised by SIGALRM inside a case (a BaseException: `except Exception` cannot eat it)."""
-
-
-@contextlib.contextmanager
-def time_limit(seconds: int):
-    def expire(signum, frame):
-        raise CaseTimeout(f"still running after {seconds} s (a hang on bad input)")
-
-    previous = signal.signal(signal.SIGALRM, expire)
-    signal.alarm(seconds)
-    try:
-        yield
-    finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, previous)
 
 
 def _address_space() -> int:
@@ -88,7 +70,10 @@ def _subst(value: str, out: pathlib.Path) -> str:
     return value.replace("{tmp}", str(out))
 
 
-def _setup(case: dict, out: pathlib.Path) -> None:
+def _prepare(case: dict, tmp_root: pathlib.Path) -> pathlib.Path:
+    """Make `{tmp}` (`tmp_root/a/b`) and what the case's `setup` asks for in it."""
+    out = tmp_root / "a" / "b"
+    out.mkdir(parents=True)
     setup = case.get("setup", {})
     for d in setup.get("dirs", []):
         pathlib.Path(_subst(d, out)).mkdir(parents=True)
@@ -99,6 +84,7 @@ def _setup(case: dict, out: pathlib.Path) -> None:
         with open(_subst(name, out), "w") as f:
             f.write("name: big\n")
             f.write(line * (size // len(line)))
+    return out
 
 
 def _message_problems(case: dict, text: str, out: pathlib.Path) -> list[str]:
@@ -132,7 +118,7 @@ def run_cli(argv: list[str]) -> tuple[object, str, str, str | None]:
                 code = main(argv)
         except SystemExit as e:
             code = e.code
-        except CaseTimeout as e:
+        except Hang as e:
             code, crash = None, f"timeout: {e}"
         except BaseException as e:  # noqa: BLE001 - any escape is the finding
             code = None
@@ -145,17 +131,11 @@ def check_cli_case(case: dict, tmp_root: pathlib.Path) -> tuple[list[str], str]:
     """Problems with one case through `jaxbokeh.cli.main` (empty: it passes), and what it
     printed. Runs in the corpus directory; `{tmp}` is `tmp_root/a/b` (so that `../../` in
     a name stays inside `tmp_root`, whose every file is checked)."""
-    out = tmp_root / "a" / "b"
-    out.mkdir(parents=True)
-    _setup(case, out)
+    out = _prepare(case, tmp_root)
     before_tmp, before_corpus = _files(tmp_root), _files(CORPUS)
     argv = [_subst(a, out) for a in case["argv"]]
-    cwd = os.getcwd()
-    os.chdir(CORPUS)
-    try:
+    with contextlib.chdir(CORPUS):
         code, stdout, stderr, crash = run_cli(argv)
-    finally:
-        os.chdir(cwd)
     problems = []
     if crash:
         problems.append(crash)
@@ -196,27 +176,21 @@ def _load(case: dict):
 
 def check_loader_case(case: dict, tmp_root: pathlib.Path) -> tuple[list[str], str]:
     """Problems with one case's reader called directly (it must raise an InputError)."""
-    out = tmp_root / "a" / "b"
-    out.mkdir(parents=True)
-    _setup(case, out)
+    out = _prepare(case, tmp_root)
     case = dict(case, loader_arg=_subst(case["loader_arg"], out))
-    cwd = os.getcwd()
-    os.chdir(CORPUS)
     problems, message = [], ""
     try:
-        with memory_limit(), time_limit(TIME_LIMIT_S):
+        with contextlib.chdir(CORPUS), memory_limit(), time_limit(TIME_LIMIT_S):
             result = _load(case)
         problems.append(f"{case['loader']} returned {type(result).__name__}: no error")
     except InputError as e:
         message = str(e)
         problems += _message_problems(case, message, out)
-    except CaseTimeout as e:
+    except Hang as e:
         problems.append(f"timeout: {e}")
     except BaseException as e:  # noqa: BLE001
         tb = "".join(traceback.format_exception(e))[-3000:]
         problems.append(f"uncaught {type(e).__name__} (not an InputError): {str(e)[:300]}\n{tb}")
-    finally:
-        os.chdir(cwd)
     return problems, message[-2000:]
 
 

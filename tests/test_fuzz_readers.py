@@ -9,14 +9,13 @@ a derandomized profile (`derandomize=True`), so CI sees the same examples on eve
 
 from __future__ import annotations
 
-import contextlib
 import copy
 import math
 import pathlib
-import signal
 
 import pytest
 import yaml
+from _time_limit import time_limit
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from jaxbokeh.io import InputError, load_prescription, parse_prescription, parse_zmx, read_zmx
@@ -33,27 +32,9 @@ FUZZ = settings(
 )
 
 
-class Hang(BaseException):
-    """SIGALRM inside a reader (a BaseException: a broad `except Exception` cannot eat it)."""
-
-
-@contextlib.contextmanager
-def time_limit(seconds: int = SECONDS):
-    def expire(signum, frame):
-        raise Hang(f"a reader still running after {seconds} s")
-
-    previous = signal.signal(signal.SIGALRM, expire)
-    signal.alarm(seconds)
-    try:
-        yield
-    finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, previous)
-
-
 def only_input_errors(read, *args, **kwargs):
     """Call a reader; an `InputError` is a fine answer (its message must not be huge)."""
-    with time_limit():
+    with time_limit(SECONDS):
         try:
             return read(*args, **kwargs)
         except InputError as e:
@@ -184,12 +165,13 @@ def scratch(tmp_path_factory):
     return tmp_path_factory.mktemp("fuzz")
 
 
+@pytest.mark.parametrize("read", [load_prescription, load_render_config], ids=lambda f: f.__name__)
 @FUZZ
 @given(st.lists(st.one_of(YAML_PIECES, st.text(max_size=6)), max_size=30).map("".join))
-def test_load_prescription_random_yaml_text(scratch, text):
-    path = scratch / "fuzz.yaml"
+def test_yaml_readers_on_random_yaml_text(scratch, read, text):
+    path = scratch / f"{read.__name__}.yaml"
     path.write_text(text, encoding="utf-8")
-    only_input_errors(load_prescription, path)
+    only_input_errors(read, path)
 
 
 @FUZZ
@@ -294,7 +276,7 @@ def test_read_zmx_mutated_bytes(scratch, ops, encoding, cut, tail):
     path = scratch / "fuzz.zmx"
     path.write_bytes(raw)
     only_input_errors(load_prescription, path)
-    with time_limit():
+    with time_limit(SECONDS):
         try:
             parse_zmx(read_zmx(path), str(path))
         except InputError:
@@ -340,12 +322,4 @@ RENDER_PATHS = [
 def test_load_render_config_mutated(scratch, data):
     path = scratch / "render.yaml"
     path.write_text(yaml.safe_dump(data, allow_unicode=True), encoding="utf-8")
-    only_input_errors(load_render_config, path)
-
-
-@FUZZ
-@given(st.lists(st.one_of(YAML_PIECES, st.text(max_size=6)), max_size=30).map("".join))
-def test_load_render_config_random_yaml_text(scratch, text):
-    path = scratch / "render_text.yaml"
-    path.write_text(text, encoding="utf-8")
     only_input_errors(load_render_config, path)
