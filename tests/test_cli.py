@@ -19,6 +19,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 import yaml
+from _lenses import write_plate
 
 import jaxbokeh
 from jaxbokeh.cli import main
@@ -384,16 +385,6 @@ def test_console_script():
 # arguments checked up front: limits stated in --help, one line per problem, nothing written
 
 
-PLATE = """\
-name: plate
-units: mm
-surfaces:
-  - {id: '1', radius: null, thickness: 5.0, material: {nd: 1.5168, vd: 64.17},
-     semi_diameter: 10.0, stop: true}
-  - {id: '2', radius: null, thickness: 20.0, material: null, semi_diameter: 10.0}
-"""
-
-
 @pytest.mark.parametrize(
     ("args", "fragment"),
     [
@@ -498,8 +489,7 @@ def test_info_json_is_float64_without_x64(capsys):
 
 
 def test_info_afocal_plate_is_strict_json(capsys, tmp_path):
-    plate = tmp_path / "plate.yaml"
-    plate.write_text(PLATE)
+    plate = write_plate(tmp_path)
     assert main(["info", str(plate), "--json"]) == 0
     text = capsys.readouterr().out
     assert "NaN" not in text and "Infinity" not in text
@@ -512,8 +502,7 @@ def test_info_afocal_plate_is_strict_json(capsys, tmp_path):
 
 
 def test_focus_on_an_afocal_lens_is_an_error(capsys, tmp_path):
-    plate = tmp_path / "plate.yaml"
-    plate.write_text(PLATE)
+    plate = write_plate(tmp_path)
     out = tmp_path / "o.npz"
     assert main(["trace", str(plate), "--grid", "4", "--focus", "--out", str(out)]) == 1
     err = capsys.readouterr().err

@@ -12,6 +12,7 @@ import types
 
 import numpy as np
 import pytest
+from _lenses import write_plate
 
 import jaxbokeh.io._render_run as run
 from jaxbokeh.cli import main
@@ -21,15 +22,6 @@ from jaxbokeh.io._render_config import RenderConfigError, load_render_config
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 PLANO = ROOT / "configs" / "lenses" / "planoconvex_hyperboloid.yaml"
-
-PLATE = """\
-name: plate
-units: mm
-surfaces:
-  - {id: '1', radius: null, thickness: 5.0, material: {nd: 1.5168, vd: 64.17},
-     semi_diameter: 10.0, stop: true}
-  - {id: '2', radius: null, thickness: 20.0, material: null, semi_diameter: 10.0}
-"""
 
 
 def _files(directory: pathlib.Path) -> list[str]:
@@ -197,8 +189,7 @@ def _config(tmp_path, lens=PLANO, **extra) -> pathlib.Path:
 
 @pytest.mark.parametrize("distance", [".inf", "2000.0"])
 def test_render_afocal_lens_is_a_focus_error(tmp_path, distance):
-    plate = tmp_path / "plate.yaml"
-    plate.write_text(PLATE)
+    plate = write_plate(tmp_path)
     path = _config(tmp_path, plate, focus=f"{{object_distance_mm: {distance}}}")
     with pytest.raises(RenderConfigError, match=r"r\.yaml: focus: the paraxial focus .* no real"):
         run.setup_render(load_render_config(path))

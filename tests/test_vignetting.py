@@ -265,6 +265,5 @@ def test_only_the_sony_needs_barrel_data():
         if p.barrel:
             barrel = jb.focus(jb.lens_from_prescription(p, jnp.float64), 40 * efl)
             found[path.stem + " (barrel)"] = _sagittal_wings(barrel, field)
-    print(found)
     need = {k for k, v in found.items() if v > 1e-3}
     assert need == {SONY.stem}, found

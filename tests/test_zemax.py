@@ -491,7 +491,6 @@ def _catalog_formula(vendor: str, name: str):
     n^2 = 1 + C0 + sum B_i l^2 / (l^2 - C_i), l in um; independent of jaxbokeh.glass."""
     import importlib.resources
 
-    pytest.importorskip("refractiveindex")
     root = importlib.resources.files("refractiveindex") / "database" / "data" / "specs"
     entry = yaml.safe_load((root / vendor / "optical" / f"{name}.yml").read_text())["DATA"][0]
     assert entry["type"] == "formula 2"
