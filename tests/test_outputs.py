@@ -59,7 +59,11 @@ def test_check_output_dir_and_file(tmp_path):
     assert _files(tmp_path) == ["afile"]
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only directories")
+@pytest.mark.skipif(
+    os.geteuid() == 0,
+    reason="as root a mode-0o500 directory stays writable, so no read-only directory can be "
+    "made here; test_bad_inputs' /proc and /dev/full cases cover unwritable places for root",
+)
 def test_read_only_directory(tmp_path):
     ro = tmp_path / "ro"
     ro.mkdir(mode=0o500)
