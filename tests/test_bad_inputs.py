@@ -250,9 +250,9 @@ def test_readme_solver_block(tmp_path, capsys):
     """`solver: {method: false_position, iterations: 2}` in a render config, as the README
     documents it, renders (it crashed with `make_solver() got an unexpected keyword`)."""
     config = CORPUS / "good" / "render_solver.yaml"
-    from jaxbokeh.io._render_config import load_render_config
+    from jaxbokeh.io._render_config import SolverConfig, load_render_config
 
-    assert load_render_config(config).solver == {"method": "false_position", "iterations": 2}
+    assert load_render_config(config).solver == SolverConfig(method="false_position", iterations=2)
     with time_limit(300):
         code = main(["render", str(config), "--out", str(tmp_path), "--no-progress"])
     assert code == 0, capsys.readouterr().err

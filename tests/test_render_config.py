@@ -4,6 +4,7 @@ YAML is read with the bounded reader, and the documented `solver:` block renders
 
 from __future__ import annotations
 
+import math
 import pathlib
 
 import numpy as np
@@ -208,10 +209,62 @@ def test_limits_themselves_are_accepted(tmp_path):
         "           jitter_harmonics: [1, 2], jitter_spectrum: [1, 0.5], ring_profile: 1}}\n"
     )
     cfg = load_render_config(_write(tmp_path, text))
-    assert cfg.rays == 4096 and cfg.frft == dict(alpha="auto", pad=8)
-    assert cfg.solver == dict(method="illinois", iterations=64)
-    assert cfg.grinder["params"]["dust_density"] == 1e-3  # YAML 1.2 float (no dot)
-    assert cfg.grinder["params"]["ring_profile"] == 1.0 and cfg.grinder["seed"] == 2**32 - 1
+    assert cfg.rays == 4096 and cfg.frft == rc.FrftConfig(alpha="auto", pad=8)
+    assert cfg.solver == rc.SolverConfig(method="illinois", iterations=64)
+    assert cfg.grinder.params["dust_density"] == 1e-3  # YAML 1.2 float (no dot)
+    assert cfg.grinder.params["ring_profile"] == 1.0 and cfg.grinder.seed == 2**32 - 1
+    assert cfg.grinder.params["jitter_harmonics"] == (1, 2) and cfg.grinder.surfaces == (0, 3)
+
+
+def test_typed_blocks_and_their_defaults(tmp_path):
+    """A config with only `lens:` reads to typed blocks holding the documented defaults;
+    keys that do not apply (polygon keys of a circle, the field of a positioned light) are
+    None."""
+    cfg = load_render_config(_write(tmp_path, f"lens: {RF50}\n"))
+    assert cfg.name == "r" and cfg.lens == RF50.resolve() and cfg.wavelength_nm == 587.5618
+    assert cfg.focus == rc.FocusConfig(object_distance_mm=math.inf, defocus_mm=0.0,
+                                       method="paraxial")  # fmt: skip
+    assert cfg.light == rc.LightConfig(0.0, math.inf, 90.0, None)
+    assert cfg.aperture == rc.ApertureConfig("circle", None, 0.0, None, None, None, None)
+    assert cfg.sensor == rc.SensorConfig(pixels=512, size_mm=None, pitch_mm=None, centre_mm=None)
+    assert cfg.png == rc.PngConfig(exposure=None, percentile=99.9)
+    assert (cfg.rays, cfg.solver, cfg.frft, cfg.grinder, cfg.window_mm) == (512, None, None,
+                                                                            None, None)
+    text = (f"lens: {RF50}\nlight: {{position_mm: [1, 2, -300]}}\n"
+            "aperture: {shape: polygon}\nsensor: {pixels: 64, pitch_mm: 0.004, "
+            "centre_mm: [0.5, -1]}\nentrance_window_mm: [-20, 20.5, -1e-3, 3]\n"
+            "grinder: {}\n")  # fmt: skip
+    cfg = load_render_config(_write(tmp_path, text))
+    assert cfg.light == rc.LightConfig(None, None, None, (1.0, 2.0, -300.0))
+    assert cfg.aperture == rc.ApertureConfig("polygon", None, 0.0, 6, 0.0, 0.0, None)
+    assert cfg.sensor == rc.SensorConfig(64, None, 0.004, (0.5, -1.0))
+    assert cfg.window_mm == (-20.0, 20.5, -1e-3, 3.0)
+    assert all(type(v) is float for v in cfg.window_mm + cfg.light.position_mm)
+    assert cfg.grinder == rc.GrinderConfig("aspheric", 1024, 0, {})
+
+
+WINDOW_AND_PITCH = [
+    ("entrance_window_mm: [0, 1, 2]", "entrance_window_mm", "[0, 1, 2]", "[x0, x1, y0, y1]"),
+    ("entrance_window_mm: 3", "entrance_window_mm", "3", "[x0, x1, y0, y1]"),
+    ("entrance_window_mm: [1, 0, 0, 1]", "entrance_window_mm", "[1, 0, 0, 1]", "x0 < x1"),
+    ("entrance_window_mm: [0, 1, 1, 1]", "entrance_window_mm", "[0, 1, 1, 1]", "y0 < y1"),
+    ("entrance_window_mm: [0, .inf, 0, 1]", "entrance_window_mm[1]", "inf", "finite"),
+    ("entrance_window_mm: [0, 1, 0, 1e4]", "entrance_window_mm[3]", "10000", "LENGTH_MAX_MM"),
+    ("entrance_window_mm: [0, a, 0, 1]", "entrance_window_mm[1]", "'a'", "a number"),
+    ("sensor: {pitch_mm: 0}", "sensor.pitch_mm", "0", "0 < sensor.pitch_mm"),
+    ("sensor: {pitch_mm: .nan}", "sensor.pitch_mm", "nan", "finite"),
+    ("sensor: {pitch_mm: 0.01, size_mm: 5}", "sensor.pitch_mm", "0.01", "one or the other"),
+    ("sensor: {pitch_mm: 3, pixels: 512}", "sensor.pitch_mm", "3", "1536 mm exceeds"),
+]
+
+
+@pytest.mark.parametrize(("extra", "key", "value", "why"), WINDOW_AND_PITCH,
+                         ids=[b[0][:40] for b in WINDOW_AND_PITCH])  # fmt: skip
+def test_bad_window_and_pitch(tmp_path, extra, key, value, why):
+    path = _write(tmp_path, f"lens: {RF50}\n{extra}\n")
+    msg = _error(path)
+    assert msg.startswith(f"{path}: {key}: {value}"), msg
+    assert why in msg, msg
 
 
 def test_yaml_reader_limits_and_duplicates(tmp_path):

@@ -8,6 +8,7 @@
     aperture: {shape: polygon, blades: 6, rotation_deg: 0.0, blade_curvature: 0.0,
                radius_mm: null, softness_mm: 0.0}   # circle | polygon | texture (file: ...)
     sensor: {pixels: 512, size_mm: null, centre_mm: null}   # null: around the probed spot
+                                      # (or pitch_mm: the pixel pitch, not with size_mm)
     rays: 512                         # entrance grid side (rays^2 rays)
     solver: {method: false_position, iterations: 2}         # optional (default: trace's)
     png: {exposure: null, percentile: 99.9}
@@ -19,6 +20,8 @@
                                       # (heights nm, lengths mm); resolution null: analytic;
                                       # dust_image: an image file (relative to this file)
                                       # of dust transmission over [-R, R]^2 of each surface
+    entrance_window_mm: [x0, x1, y0, y1]   # optional: the ray grid on the entrance plane
+                                      # (mm; null: probed from the lens)
 
 The file is read by the bounded safe YAML reader (`jaxbokeh.io._yaml`: size, depth and
 alias limits; duplicate keys are errors). Unknown keys are errors, and every value is
@@ -40,7 +43,15 @@ from jaxbokeh.io._lens_io import WAVELENGTH_RANGE_NM
 from jaxbokeh.io._yaml import YamlError, read_yaml, yaml_number
 
 __all__ = [
+    "ApertureConfig",
+    "FocusConfig",
+    "FrftConfig",
+    "GrinderConfig",
+    "LightConfig",
+    "PngConfig",
     "RenderConfig",
+    "SensorConfig",
+    "SolverConfig",
     "RenderConfigError",
     "load_render_config",
     "RENDER_KEYS",
@@ -110,7 +121,7 @@ _OPEN_BELOW = {"ring_width"}  # > low, not >= low
 
 RENDER_KEYS = {
     "name", "lens", "wavelength_nm", "focus", "light", "aperture", "sensor", "rays", "solver",
-    "png", "frft", "grinder",
+    "png", "frft", "grinder", "entrance_window_mm",
 }  # fmt: skip
 _SUB = {
     "focus": {"object_distance_mm", "defocus_mm", "method"},
@@ -124,7 +135,7 @@ _SUB = {
         "softness_mm",
         "file",
     },  # fmt: skip
-    "sensor": {"pixels", "size_mm", "centre_mm"},
+    "sensor": {"pixels", "size_mm", "pitch_mm", "centre_mm"},
     "solver": {"method", "iterations"},
     "png": {"exposure", "percentile"},
     "frft": {"alpha", "pad"},
@@ -139,22 +150,110 @@ class RenderConfigError(InputError):
 
 
 @dataclasses.dataclass(frozen=True)
+class FocusConfig:
+    """`focus:`: the object distance focused on (mm, inf: at infinity), the sensor's shift
+    from that focus (mm, + away from the lens) and the focus method ("paraxial" | "rms")."""
+
+    object_distance_mm: float
+    defocus_mm: float
+    method: str
+
+
+@dataclasses.dataclass(frozen=True)
+class LightConfig:
+    """`light:`: a point light at a field angle (degrees), a distance (mm, inf: collimated)
+    and an azimuth (degrees), or at `position_mm` (x, y, z) mm (then the first three are
+    None, and the other way round)."""
+
+    field_deg: float | None
+    distance_mm: float | None
+    azimuth_deg: float | None
+    position_mm: tuple[float, float, float] | None
+
+
+@dataclasses.dataclass(frozen=True)
+class ApertureConfig:
+    """`aperture:`: shape "circle" | "polygon" | "texture"; radius (mm, None: the lens stop's
+    semi-diameter), edge softness (mm); blades, rotation (degrees) and blade curvature for a
+    polygon (None otherwise); the texture's image file (resolved; None otherwise)."""
+
+    shape: str
+    radius_mm: float | None
+    softness_mm: float
+    blades: int | None
+    rotation_deg: float | None
+    blade_curvature: float | None
+    file: pathlib.Path | None
+
+
+@dataclasses.dataclass(frozen=True)
+class SensorConfig:
+    """`sensor:`: side in pixels; side in mm or pixel pitch in mm (at most one: size =
+    pitch x pixels; both None: sized around the probed spot); centre (x, y) mm (None: the
+    probed spot's centre)."""
+
+    pixels: int
+    size_mm: float | None
+    pitch_mm: float | None
+    centre_mm: tuple[float, float] | None
+
+
+@dataclasses.dataclass(frozen=True)
+class SolverConfig:
+    """`solver:`: a `jaxbokeh.solvers.SOLVERS` name and its iteration count."""
+
+    method: str
+    iterations: int
+
+
+@dataclasses.dataclass(frozen=True)
+class PngConfig:
+    """`png:`: the PNG's exposure (None: from `percentile`, the percentile mapped to white)."""
+
+    exposure: float | None
+    percentile: float
+
+
+@dataclasses.dataclass(frozen=True)
+class FrftConfig:
+    """`frft:`: the FrFT order (a number in (-2, 2) or "auto": from the Fresnel number) and
+    the zero padding factor."""
+
+    alpha: float | str
+    pad: int
+
+
+@dataclasses.dataclass(frozen=True)
+class GrinderConfig:
+    """`grinder:`: the ground surfaces ("aspheric" or surface indices), the normal-map side
+    (None: analytic), the seed, and `jaxbokeh.grinder.GrinderParams` keywords (lists as
+    tuples; `dust_image` a resolved path)."""
+
+    surfaces: str | tuple[int, ...]
+    resolution: int | None
+    seed: int
+    params: dict
+
+
+@dataclasses.dataclass(frozen=True)
 class RenderConfig:
-    """A parsed render config (plain values; `jaxbokeh.cli` builds the objects)."""
+    """A parsed render config: plain, checked values (`jaxbokeh.io.load_scene` builds the
+    objects). `window_mm` is `entrance_window_mm` (x0, x1, y0, y1) mm, None: probed."""
 
     path: pathlib.Path
     name: str
     lens: pathlib.Path
     wavelength_nm: float
-    focus: dict
-    light: dict
-    aperture: dict
-    sensor: dict
+    focus: FocusConfig
+    light: LightConfig
+    aperture: ApertureConfig
+    sensor: SensorConfig
     rays: int
-    solver: dict | None
-    png: dict
-    frft: dict | None = None
-    grinder: dict | None = None
+    solver: SolverConfig | None
+    png: PngConfig
+    frft: FrftConfig | None = None
+    grinder: GrinderConfig | None = None
+    window_mm: tuple[float, float, float, float] | None = None
 
 
 def _err(path, key, value, why):
@@ -274,7 +373,7 @@ def _focus(path, raw):
     method = f.get("method", "paraxial")
     if method not in ("paraxial", "rms"):
         raise _err(path, "focus.method", method, "expected 'paraxial' or 'rms'")
-    return dict(
+    return FocusConfig(
         object_distance_mm=_distance(
             path, "focus.object_distance_mm", f.get("object_distance_mm", math.inf)
         ),
@@ -296,10 +395,10 @@ def _focus(path, raw):
 def _point(path, key, value, n, bound, limit):
     if not isinstance(value, list) or len(value) != n:
         raise _err(path, key, value, f"expected [{', '.join('xyz'[:n])}] in mm")
-    return [
+    return tuple(
         _within(path, f"{key}[{i}]", v, -bound, bound, unit="mm", limit=limit)
         for i, v in enumerate(value)
-    ]
+    )
 
 
 def _light(path, raw):
@@ -312,12 +411,12 @@ def _light(path, raw):
         pos = _point(path, "light.position_mm", li["position_mm"], 3, POSITION_MAX_MM,
                      "POSITION_MAX_MM")  # fmt: skip
         if pos[2] >= 0:
-            raise _err(path, "light.position_mm", pos, "the light must be in front (z < 0)")
-        return dict(position_mm=pos)
+            raise _err(path, "light.position_mm", list(pos), "the light must be in front (z < 0)")
+        return LightConfig(None, None, None, pos)
     field = _within(path, "light.field_deg", li.get("field_deg", 0.0), -FIELD_MAX_DEG,
                     FIELD_MAX_DEG, open_lo=True, open_hi=True, unit="degrees",
                     limit="FIELD_MAX_DEG")  # fmt: skip
-    return dict(
+    return LightConfig(
         field_deg=field,
         distance_mm=_distance(path, "light.distance_mm", li.get("distance_mm", math.inf)),
         azimuth_deg=_within(
@@ -328,6 +427,7 @@ def _light(path, raw):
             ANGLE_MAX_DEG,
             unit="degrees",
         ),  # fmt: skip
+        position_mm=None,
     )
 
 
@@ -336,7 +436,8 @@ def _aperture(path, raw):
     shape = a.get("shape", "circle")
     if shape not in ("circle", "polygon", "texture"):
         raise _err(path, "aperture.shape", shape, "expected circle, polygon or texture")
-    out = dict(shape=shape)
+    out = dict(shape=shape, radius_mm=None, blades=None, rotation_deg=None,
+               blade_curvature=None, file=None)  # fmt: skip
     for key in _POLYGON_ONLY:
         if key in a and shape != "polygon":
             raise _err(path, f"aperture.{key}", a[key], f"only used with shape: polygon "
@@ -359,7 +460,7 @@ def _aperture(path, raw):
         out |= dict(blades=blades, blade_curvature=curv, rotation_deg=rot)
     if shape == "texture":
         out["file"] = _resolve(path, "aperture.file", a.get("file"))
-    return out
+    return ApertureConfig(**out)
 
 
 def _rays(path, raw, override):
@@ -390,7 +491,18 @@ def _sensor(path, raw):
     centre = s.get("centre_mm")
     if centre is not None:
         centre = _point(path, "sensor.centre_mm", centre, 2, LENGTH_MAX_MM, "LENGTH_MAX_MM")
-    return dict(pixels=pixels, size_mm=size, centre_mm=centre)
+    pitch = s.get("pitch_mm")
+    if pitch is not None:
+        if size is not None:
+            raise _err(path, "sensor.pitch_mm", pitch,
+                       "not used with sensor.size_mm (give one or the other)")  # fmt: skip
+        pitch = _within(path, "sensor.pitch_mm", pitch, 0.0, LENGTH_MAX_MM, open_lo=True,
+                        unit="mm", limit="LENGTH_MAX_MM")  # fmt: skip
+        if pitch * pixels > LENGTH_MAX_MM:
+            raise _err(path, "sensor.pitch_mm", pitch,
+                       f"sensor.pixels {pixels} x pitch_mm {pitch:g} = {pitch * pixels:g} mm "
+                       f"exceeds the sensor side {LENGTH_MAX_MM:g} mm (LENGTH_MAX_MM)")  # fmt: skip
+    return SensorConfig(pixels=pixels, size_mm=size, pitch_mm=pitch, centre_mm=centre)
 
 
 def _solver(path, raw):
@@ -404,7 +516,7 @@ def _solver(path, raw):
         raise _err(path, "solver.method", method, f"expected one of {', '.join(SOLVERS)}")
     its = _within(path, "solver.iterations", s.get("iterations", 2), 0,
                   SOLVER_ITERATIONS_MAX, integer=True, limit="SOLVER_ITERATIONS_MAX")  # fmt: skip
-    return dict(method=method, iterations=its)
+    return SolverConfig(method=method, iterations=its)
 
 
 def _frft(path, raw, pixels):
@@ -422,7 +534,7 @@ def _frft(path, raw, pixels):
                    f"sensor.pixels {pixels} x pad {pad} = {pixels * pad} exceeds the FrFT "
                    f"array side {FRFT_SIZE_MAX} (FRFT_SIZE_MAX; complex64 "
                    f"{_gb(8 * float(pixels * pad) ** 2)} per array)")  # fmt: skip
-    return dict(alpha=alpha, pad=pad)
+    return FrftConfig(alpha=alpha, pad=pad)
 
 
 def _grinder_param(path, key, value):
@@ -434,7 +546,7 @@ def _grinder_param(path, key, value):
             return _within(path, where, value, lo, hi, **kw)
         if not isinstance(value, list) or not 1 <= len(value) <= _LIST_MAX:
             raise _err(path, where, value, f"expected a list of 1 to {_LIST_MAX} numbers")
-        return [_within(path, f"{where}[{i}]", v, lo, hi, **kw) for i, v in enumerate(value)]
+        return tuple(_within(path, f"{where}[{i}]", v, lo, hi, **kw) for i, v in enumerate(value))
     return _within(path, where, value, lo, hi, **kw)
 
 
@@ -447,8 +559,8 @@ def _grinder(path, raw):
         if not isinstance(surfaces, list) or not 1 <= len(surfaces) <= _LIST_MAX:
             why = f"expected 'aspheric' or a list of 1 to {_LIST_MAX} surface indices"
             raise _err(path, "grinder.surfaces", surfaces, why)
-        surfaces = [_within(path, f"grinder.surfaces[{i}]", v, 0, 10_000, integer=True)
-                    for i, v in enumerate(surfaces)]  # fmt: skip
+        surfaces = tuple(_within(path, f"grinder.surfaces[{i}]", v, 0, 10_000, integer=True)
+                         for i, v in enumerate(surfaces))  # fmt: skip
     res = b.get("resolution", 1024)
     if res is not None:
         res = _within(path, "grinder.resolution", res, GRINDER_RESOLUTION_MIN,
@@ -466,17 +578,17 @@ def _grinder(path, raw):
                            "jaxbokeh.grinder.GrinderParams")  # fmt: skip
         if key == "dust_image":  # read by `build_grinder` (`jaxbokeh.io.load_dust_image`)
             if value is not None:
-                params[key] = str(_resolve(path, "grinder.params.dust_image", value))
+                params[key] = _resolve(path, "grinder.params.dust_image", value)
             continue
         params[key] = _grinder_param(path, key, value)
-    harmonics = params.get("jitter_harmonics", [1, 2, 3, 5])
+    harmonics = params.get("jitter_harmonics", (1, 2, 3, 5))
     spectrum = params.get("jitter_spectrum")
-    weights = spectrum if isinstance(spectrum, list) else [spectrum]
+    weights = spectrum if isinstance(spectrum, tuple) else (spectrum,)
     if spectrum is not None and len(weights) != len(harmonics):
-        raise _err(path, "grinder.params.jitter_spectrum", spectrum,
-                   f"expected one weight per jitter harmonic {harmonics}")  # fmt: skip
+        raise _err(path, "grinder.params.jitter_spectrum", list(weights),
+                   f"expected one weight per jitter harmonic {list(harmonics)}")  # fmt: skip
     seed = _within(path, "grinder.seed", b.get("seed", 0), 0, 2**32 - 1, integer=True)
-    return dict(surfaces=surfaces, resolution=res, seed=seed, params=params)
+    return GrinderConfig(surfaces=surfaces, resolution=res, seed=seed, params=params)
 
 
 def _png(path, raw):
@@ -486,7 +598,22 @@ def _png(path, raw):
         exposure = _number(path, "png.exposure", exposure, positive=True)
     percentile = _within(path, "png.percentile", png.get("percentile", 99.9), 0.0, 100.0,
                          open_lo=True)  # fmt: skip
-    return dict(exposure=exposure, percentile=percentile)
+    return PngConfig(exposure=exposure, percentile=percentile)
+
+
+def _window(path, raw):
+    """`entrance_window_mm: [x0, x1, y0, y1]` on the entrance plane (None: probed)."""
+    value = raw.get("entrance_window_mm")
+    if value is None:
+        return None
+    key = "entrance_window_mm"
+    if not isinstance(value, list) or len(value) != 4:
+        raise _err(path, key, value, "expected [x0, x1, y0, y1] in mm")
+    w = tuple(_within(path, f"{key}[{i}]", v, -LENGTH_MAX_MM, LENGTH_MAX_MM, unit="mm",
+                      limit="LENGTH_MAX_MM") for i, v in enumerate(value))  # fmt: skip
+    if not (w[0] < w[1] and w[2] < w[3]):
+        raise _err(path, key, value, "expected x0 < x1 and y0 < y1")
+    return w
 
 
 def _read(path: pathlib.Path) -> dict:
@@ -531,7 +658,8 @@ def load_render_config(path: str | pathlib.Path, rays: int | None = None) -> Ren
         sensor=sensor,
         rays=_rays(path, raw, rays),
         solver=_solver(path, raw),
-        frft=_frft(path, raw, sensor["pixels"]),
+        frft=_frft(path, raw, sensor.pixels),
         grinder=_grinder(path, raw),
         png=_png(path, raw),
+        window_mm=_window(path, raw),
     )
