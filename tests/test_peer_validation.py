@@ -40,10 +40,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from _peers import OPTILAND, RAYOPTICS, require as _peer
+from _peers import optiland_peer, rayoptics_peer
 
 import jaxbokeh as jb
-from jaxbokeh.surfaces._numpy_sag import sag_numpy
+from jaxbokeh.surfaces import sag_numpy
 
 LENS_DIR = pathlib.Path(__file__).resolve().parent.parent / "configs" / "lenses"
 LENSES = sorted(f.stem for f in LENS_DIR.glob("*.yaml"))
@@ -185,10 +185,7 @@ def _check_rays(name, peer, case, theirs):
 
 
 def _rayoptics():
-    _peer("rayoptics", RAYOPTICS)
-    import rayoptics_peer
-
-    return rayoptics_peer
+    return rayoptics_peer()
 
 
 @functools.cache
@@ -258,10 +255,7 @@ def test_rayoptics_asphere_convention():
 
 
 def _optiland():
-    _peer("optiland", OPTILAND)
-    import optiland_peer
-
-    return optiland_peer
+    return optiland_peer()
 
 
 def _optiland_case(name):

@@ -29,10 +29,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from _peers import OPTILAND, require as require_peer
-from reference_tracer import intersect, trace_reference
+from _peers import optiland_peer
 
 import jaxbokeh as jb
+from jaxbokeh.study.reference_tracer import intersect, trace_reference
 from jaxbokeh.trace import DEFAULT_SOLVER, asphere_hit
 
 LENS_DIR = pathlib.Path(__file__).resolve().parent.parent / "configs" / "lenses"
@@ -174,8 +174,7 @@ OPTILAND_LENSES = ["canon_rf50_f1.2L_US20190265441_ex2", "sony_fe55_f1.8_za_US20
 
 @pytest.mark.parametrize("name", OPTILAND_LENSES)
 def test_float64_matches_optiland(name):
-    require_peer("optiland", OPTILAND)  # the `test` extra brings it; under CI never skipped
-    from optiland_peer import optiland_trace
+    optiland_trace = optiland_peer().optiland_trace  # under CI never skipped
 
     p, o, d, ref, res = _case(name)
     pos, hits, valid = optiland_trace(p, o, d)

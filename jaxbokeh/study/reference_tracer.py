@@ -1,4 +1,4 @@
-"""An independent float64 NumPy sequential ray tracer, used only as a test oracle.
+"""An independent float64 NumPy sequential ray tracer: the oracle of tests and experiments.
 
 It reads nothing from jaxbokeh but a `Prescription`'s plain numbers (radius, conic,
 aspheric coefficients, thickness, nd, semi-diameter) and shares none of its code or
