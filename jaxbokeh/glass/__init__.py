@@ -2,6 +2,8 @@
 
 Catalog glasses by name come from `jaxbokeh.io.find_glass` (the file layer); this package
 only evaluates indices.
+
+May import: jaxbokeh._arrays (and jax, equinox, jaxtyping, numpy).
 """
 
 from jaxbokeh.glass._dispersion import (
