@@ -1,4 +1,7 @@
-"""Surface geometry: sag, slope and normals of plane, sphere, conic and asphere."""
+"""Surface geometry: sag, slope and normals of plane, sphere, conic and asphere.
+
+May import: jaxbokeh._arrays (and jax, equinox, jaxtyping, numpy).
+"""
 
 from jaxbokeh.surfaces._numpy_sag import sag_numpy, sag_parts_numpy
 from jaxbokeh.surfaces._sag import conic_root, sag, sag_and_slope, surface_normal
