@@ -1,4 +1,7 @@
-"""Fixed-iteration root finders and the proxy surfaces that bracket them."""
+"""Fixed-iteration root finders and the proxy surfaces that bracket them.
+
+May import: jaxbokeh._arrays, jaxbokeh.surfaces (and jax, equinox, jaxtyping, numpy).
+"""
 
 from jaxbokeh.solvers._false_position import (
     SOLVERS,
