@@ -1,4 +1,7 @@
-"""Lens systems as pytrees, their construction from prescriptions, and paraxial data."""
+"""Lens systems as pytrees, their construction from prescriptions, and paraxial data.
+
+May import: jaxbokeh._arrays, jaxbokeh.glass, jaxbokeh.surfaces, jaxbokeh.solvers (and jax, equinox, jaxtyping, numpy).
+"""
 
 from jaxbokeh.lens._build import lens_from_prescription, rebuild_proxies
 from jaxbokeh.lens._paraxial import ParaxialData, focus_at_infinity, paraxial, paraxial_trace
