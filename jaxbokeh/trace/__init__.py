@@ -1,4 +1,8 @@
-"""Rays, intersection, refraction and the sequential trace with per-ray status."""
+"""Rays, intersection, refraction and the sequential trace with per-ray status.
+
+May import: jaxbokeh._arrays, jaxbokeh.glass, jaxbokeh.surfaces, jaxbokeh.solvers,
+jaxbokeh.lens (not jaxbokeh.grinder: the grinder plugs in through the typed hook it defines) (and jax, equinox, jaxtyping, numpy).
+"""
 
 from jaxbokeh.trace import _status as status
 from jaxbokeh.trace._focus import (
