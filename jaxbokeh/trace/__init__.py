@@ -1,7 +1,8 @@
 """Rays, intersection, refraction and the sequential trace with per-ray status.
 
 May import: jaxbokeh._arrays, jaxbokeh.glass, jaxbokeh.surfaces, jaxbokeh.solvers,
-jaxbokeh.lens (not jaxbokeh.grinder: the grinder plugs in through the typed hook it defines) (and jax, equinox, jaxtyping, numpy).
+jaxbokeh.lens (and jax, equinox, jaxtyping, numpy). Never jaxbokeh.grinder: a grinder
+surface comes in as an argument of `trace` and is called through its hook.
 """
 
 from jaxbokeh.trace import _status as status
