@@ -6,6 +6,8 @@
 
 Units and conventions: `_field` (heights nm along +z, lengths mm, slopes dimensionless);
 the hook's contract: `_hook`; textures and their grid: `_texture`.
+
+May import: jaxbokeh._arrays (and jax, equinox, jaxtyping, numpy).
 """
 
 from jaxbokeh.grinder._field import (
