@@ -5,6 +5,8 @@
 multiply with exact index-additive reduction of every order to [0.5, 1.5); alternatives:
 the same operator as a dense matrix, the thesis's directly sampled kernel (baseline), and
 Candan's eigenvector DFrFT. Closed forms for testing live in `closed_forms`.
+
+May import: jaxbokeh._arrays (and jax, equinox, jaxtyping, numpy).
 """
 
 from jaxbokeh.fourier import closed_forms
