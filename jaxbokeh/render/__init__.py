@@ -1,4 +1,8 @@
-"""Ray generation, apertures, the sensor rasterizer, bokeh textures."""
+"""Ray generation, apertures, the sensor rasterizer, bokeh textures.
+
+May import: jaxbokeh._arrays, jaxbokeh.surfaces, jaxbokeh.lens, jaxbokeh.trace (and jax, equinox,
+jaxtyping, numpy).
+"""
 
 from jaxbokeh.render._aperture import (
     AbstractAperture,
