@@ -53,6 +53,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
+from jaxbokeh._arrays import safe_div, safe_sqrt
 from jaxbokeh.fourier._api import frft2
 
 __all__ = [
@@ -218,12 +219,6 @@ def _padded(n: int, pad: int) -> int:
     return 2 * math.ceil(n * pad / 2)
 
 
-def _sqrt0(x: Array) -> Array:
-    """sqrt(max(x, 0)) with a zero (not infinite) derivative where x <= 0 (double where)."""
-    ok = x > 0
-    return jnp.where(ok, jnp.sqrt(jnp.where(ok, x, 1)), 0)
-
-
 def _lerp(x: Array, t: Array, axis: int) -> Array:
     """Linear interpolation of `x` along `axis` at fractional indices `t` (0 outside)."""
     n = x.shape[axis]
@@ -257,7 +252,7 @@ def _one(texture: Array, alpha: Array, pad: int, conserve: bool, crop: bool) -> 
     h, w = texture.shape
     hp, wp = _padded(h, pad), _padded(w, pad)
     oy, ox = (hp - h) // 2, (wp - w) // 2
-    amp = jnp.pad(_sqrt0(texture), ((oy, hp - h - oy), (ox, wp - w - ox)))
+    amp = jnp.pad(safe_sqrt(texture), ((oy, hp - h - oy), (ox, wp - w - ox)))
     # the order is for the texture's width; the same physics on each padded axis (Eq. 2)
     ay, ax = regrid_alpha(alpha, w, hp), regrid_alpha(alpha, w, wp)
     field = frft2(amp, jnp.stack([ay, ax]).astype(texture.dtype))
@@ -267,7 +262,7 @@ def _one(texture: Array, alpha: Array, pad: int, conserve: bool, crop: bool) -> 
     if conserve:  # bilinear resampling is not flux-exact (~1e-4); restore the FrFT's sum
         total = jnp.sum(out)
         ok = total > 0
-        out = out * jnp.where(ok, jnp.sum(inten) / jnp.where(ok, total, 1), 1)
+        out = out * safe_div(jnp.sum(inten), total, ok, fill=1)
     return out[oy : oy + h, ox : ox + w] if crop else out
 
 

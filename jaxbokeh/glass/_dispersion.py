@@ -18,6 +18,8 @@ from __future__ import annotations
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
+from jaxbokeh._arrays import safe_div
+
 __all__ = [
     "D_LINE_NM",
     "F_LINE_NM",
@@ -108,7 +110,7 @@ def ndvd_coefficients(nd, vd):
     nd = jnp.asarray(nd)
     vd = jnp.asarray(vd, nd.dtype)
     finite = jnp.isfinite(vd)
-    inv_v = jnp.where(finite, 1 / jnp.where(finite, vd, 1), 0)
+    inv_v = safe_div(1, vd, finite)
     dfc = (nd - 1) * inv_v  # n_F - n_C
     a, b = NORMAL_LINE
     dgf = a * dfc + b * jnp.where(finite, nd - 1, 0)  # P_gF (n_F - n_C) = (a + b V_d) (n_F - n_C)

@@ -25,7 +25,8 @@ import math
 
 import jax.numpy as jnp
 
-from jaxbokeh.grinder._field import _bilinear, _draws, _safe_div
+from jaxbokeh._arrays import safe_div as _safe_div
+from jaxbokeh.grinder._field import _bilinear, _draws
 
 __all__ = ["dust"]
 

@@ -25,7 +25,13 @@ import jax.numpy as jnp
 import jax.random as jr
 from jaxtyping import Array, ArrayLike, Float
 
-from jaxbokeh._arrays import as_leaf as _leaf, coords as _coords, safe_sqrt as _safe_sqrt
+from jaxbokeh._arrays import (  # _cast: also imported by grinder/_params.py
+    as_leaf as _leaf,
+    cast_floating as _cast,
+    coords as _coords,
+    safe_div as _safe_div,
+    safe_sqrt as _safe_sqrt,
+)
 
 __all__ = [
     "NM_PER_MM",
@@ -37,17 +43,6 @@ __all__ = [
 ]
 
 NM_PER_MM = 1e6  # heights in nm, lengths in mm: slope = (dh/dx in nm/mm) / NM_PER_MM
-
-
-def _cast(tree, dtype):
-    """Every floating leaf of a pytree cast to `dtype` (keys and integers untouched)."""
-    return jax.tree.map(lambda a: a.astype(dtype) if eqx.is_inexact_array(a) else a, tree)
-
-
-def _safe_div(num, den):
-    """num / den, and 0 where den = 0 (with finite gradients there)."""
-    ok = den != 0
-    return jnp.where(ok, num / jnp.where(ok, den, 1), 0)
 
 
 def _polar(x, y):

@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
-from jaxbokeh.grinder._field import _draws, _safe_div
+from jaxbokeh._arrays import safe_div as _safe_div
+from jaxbokeh.grinder._field import _draws
 
 __all__ = ["value_noise"]
 

@@ -32,7 +32,8 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from jaxbokeh.grinder._field import _draws, _polar, _safe_div, _safe_sqrt
+from jaxbokeh._arrays import safe_div as _safe_div, safe_sqrt as _safe_sqrt
+from jaxbokeh.grinder._field import _draws, _polar
 
 __all__ = ["ring_geometry", "ring_height"]
 

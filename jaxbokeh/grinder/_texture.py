@@ -24,13 +24,13 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
+from jaxbokeh._arrays import safe_div as _safe_div
 from jaxbokeh.grinder._field import (
     NM_PER_MM,
     AbstractHeightField,
     _bilinear,
     _coords,
     _leaf,
-    _safe_div,
     analytic_slope,
 )
 from jaxbokeh.grinder._hook import AbstractGrinderSurface, AnalyticGrinder

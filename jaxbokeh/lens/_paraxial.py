@@ -35,6 +35,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
+from jaxbokeh._arrays import safe_div
 from jaxbokeh.lens._system import D_LINE_NM, LensSystem
 
 __all__ = ["ParaxialData", "paraxial", "focus_at_infinity", "paraxial_trace"]
@@ -116,8 +117,7 @@ def paraxial_trace(lens: LensSystem, y0, u0, wavelength_nm=D_LINE_NM):
 
 def _ratio(num, den):
     """num / den, +inf where den = 0 (double-where: finite gradients)."""
-    zero = den == 0
-    return jnp.where(zero, jnp.inf, num / jnp.where(zero, 1, den))
+    return safe_div(num, den, fill=jnp.inf)
 
 
 def paraxial(lens: LensSystem, wavelength_nm=D_LINE_NM, object_distance=math.inf) -> ParaxialData:

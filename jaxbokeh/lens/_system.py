@@ -8,10 +8,10 @@ in nanometres.
 from __future__ import annotations
 
 import equinox as eqx
-import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Bool, Float, Int
 
+from jaxbokeh._arrays import cast_floating
 from jaxbokeh.glass._dispersion import (
     C_LINE_NM,
     D_LINE_NM,
@@ -104,13 +104,7 @@ class LensSystem(eqx.Module):
 
     def astype(self, dtype) -> LensSystem:
         """The same lens with every floating leaf cast to `dtype`."""
-
-        def cast(x):
-            if eqx.is_array(x) and jnp.issubdtype(x.dtype, jnp.floating):
-                return x.astype(dtype)
-            return x
-
-        return jax.tree_util.tree_map(cast, self)
+        return cast_floating(self, dtype)
 
     def with_image_distance(self, distance) -> LensSystem:
         """The lens with the last thickness (last vertex to image plane) set to `distance` mm."""

@@ -31,7 +31,7 @@ import equinox as eqx
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Bool, Float
 
-from jaxbokeh._arrays import as_leaf as _leaf, coords as _coords, safe_sqrt as _safe_sqrt
+from jaxbokeh._arrays import as_leaf as _leaf, coords as _coords, safe_div, safe_sqrt as _safe_sqrt
 
 __all__ = [
     "AbstractAperture",
@@ -159,7 +159,7 @@ class PolygonAperture(AbstractShapeAperture):
         h, a = r * math.sin(half), r * math.cos(half)
         s = self.blade_curvature.astype(dtype) * (r - a)
         den = h * h + s * s
-        k = jnp.where(den > 0, 2 * s / jnp.where(den > 0, den, 1), 0)
+        k = safe_div(2 * s, den, den > 0)
         rot = jnp.deg2rad(self.rotation_deg.astype(dtype))
         theta = rot + (2 * jnp.arange(n, dtype=dtype) + 1) * half
         return theta, h, a, s, k

@@ -47,6 +47,8 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Bool, Float
 
+from jaxbokeh._arrays import safe_div
+
 __all__ = ["Sensor", "rasterize"]
 
 _BOX = 1.0  # px: smallest box splat (a 1-px box is the bilinear splat of its centre)
@@ -107,10 +109,6 @@ class Sensor(eqx.Module):
         return (x0 - w * p / 2, x0 + w * p / 2, y0 - h * p / 2, y0 + h * p / 2)
 
 
-def _safe_inv(x, ok):
-    return jnp.where(ok, 1 / jnp.where(ok, x, 1), 0)
-
-
 @functools.partial(jax.custom_jvp, nondiff_argnums=(2, 3))
 def _coverage(u, v, k, delta):
     """Signed exact coverage of triangles (T, 3 vertices) in local pixel coordinates
@@ -118,7 +116,7 @@ def _coverage(u, v, k, delta):
     dtype = u.dtype
     ua, va, ub, vb = u, v, jnp.roll(u, -1, axis=1), jnp.roll(v, -1, axis=1)
     du, dv = ub - ua, vb - va
-    slope = dv * _safe_inv(du, du != 0)
+    slope = dv * safe_div(1, du)
     sgn = jnp.where(du > 0, 1, -1).astype(dtype)
     cols = jnp.arange(k, dtype=dtype)
     xl = jnp.clip(jnp.minimum(ua, ub)[..., None], cols, cols + 1)  # (T, 3, k)
@@ -135,7 +133,7 @@ def _coverage(u, v, k, delta):
     flat = span <= delta
     a, b = jnp.clip(lo, 0, 1), jnp.clip(hi, 0, 1)
     above = jnp.maximum(hi, 1) - jnp.maximum(lo, 1)
-    mean = ((b - a) * (a + b) / 2 + above) * _safe_inv(span, ~flat)
+    mean = ((b - a) * (a + b) / 2 + above) * safe_div(1, span, ~flat)
     mean = jnp.where(flat, jnp.clip((lo + hi) / 2, 0, 1), mean)
     width = (sgn[..., None] * (xr - xl))[..., None, :]
     return -jnp.sum(width * mean, axis=1)
@@ -145,7 +143,7 @@ def _slab(a, e, k):
     """Parameter interval [t0, t1] of a + t e inside each unit slab [j, j + 1], j < k."""
     cells = jnp.arange(k, dtype=a.dtype)
     ok = jnp.abs(e) > jnp.sqrt(jnp.finfo(a.dtype).tiny)
-    inv = _safe_inv(e, ok)[..., None]
+    inv = safe_div(1, e, ok)[..., None]
     ta, tb = (cells - a[..., None]) * inv, (cells + 1 - a[..., None]) * inv
     inside = (a[..., None] >= cells) & (a[..., None] <= cells + 1)
     t0 = jnp.where(ok[..., None], jnp.minimum(ta, tb), jnp.where(inside, 0, 1))

@@ -30,6 +30,8 @@ from typing import ClassVar
 import equinox as eqx
 import jax.numpy as jnp
 
+from jaxbokeh._arrays import safe_div
+
 __all__ = [
     "AbstractBracketSolver",
     "AndersonBjorck",
@@ -167,8 +169,7 @@ class Newton(AbstractBracketSolver):
             raise ValueError(f"Newton start must be 'vertex' or 'bracket', got {self.start!r}")
         for _ in range(self.iterations):
             f, df = dfn(s)
-            ok = df != 0
-            s = s - jnp.where(ok, f / jnp.where(ok, df, 1), 0)
+            s = s - safe_div(f, df)
         return s
 
 

@@ -17,17 +17,14 @@ from __future__ import annotations
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
+from jaxbokeh._arrays import safe_div, safe_sqrt
+
 __all__ = ["conic_root", "sag", "sag_and_slope", "surface_normal"]
-
-
-def _safe_sqrt(x):
-    pos = x > 0
-    return jnp.where(pos, jnp.sqrt(jnp.where(pos, x, 1)), 0)
 
 
 def conic_root(r2, c, k):
     """sqrt(1 - (1 + k) c^2 r^2), clamped at 0 beyond the domain, with finite gradients."""
-    return _safe_sqrt(1 - (1 + k) * c * c * r2)
+    return safe_sqrt(1 - (1 + k) * c * c * r2)
 
 
 def _poly_even(r2, even):
@@ -44,8 +41,8 @@ def _poly_even(r2, even):
 def _poly_odd(r2, odd):
     # sum_j O_j r^(2j-1) and d/dr / r = sum_j (2j-1) O_j r^(2j-3) (safe r at the apex)
     no = odd.shape[-1]
-    r = _safe_sqrt(r2)
-    inv_r = jnp.where(r2 > 0, 1 / jnp.where(r2 > 0, r, 1), 0)
+    r = safe_sqrt(r2)
+    inv_r = safe_div(1, r, r2 > 0)
     val = odd[..., no - 1]
     der = (2 * no - 1) * odd[..., no - 1]
     for j in range(no - 1, 0, -1):
@@ -61,7 +58,7 @@ def sag_and_slope(r2: Float[Array, ...], c, k, even, odd):
     """
     s = conic_root(r2, c, k)
     z = c * r2 / (1 + s)
-    g = jnp.where(s > 0, c / jnp.where(s > 0, s, 1), 0)
+    g = safe_div(c, s, s > 0)
     if even.shape[-1]:
         pv, pd = _poly_even(r2, even)
         z, g = z + pv, g + pd

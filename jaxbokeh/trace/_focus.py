@@ -19,6 +19,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float, Int
 
+from jaxbokeh._arrays import safe_div
 from jaxbokeh.lens._paraxial import paraxial
 from jaxbokeh.lens._system import D_LINE_NM, LensSystem
 from jaxbokeh.trace._rays import Rays, TraceResult
@@ -150,7 +151,7 @@ def best_focus(
     res = trace(at_d0, pupil_rays(at_d0, n, object_distance, field_deg, wavelength_nm, fill))
     a, b, c, count = spot_moments(res)
     flat = c <= 0
-    shift = jnp.where(flat, 0, -b / jnp.where(flat, 1, c))
+    shift = safe_div(-b, c, ~flat)
     rms2 = jnp.maximum(a + b * shift, 0)
     pos = rms2 > 0
     rms = jnp.where(pos, jnp.sqrt(jnp.where(pos, rms2, 1)), 0)

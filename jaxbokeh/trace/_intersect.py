@@ -33,15 +33,11 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
+from jaxbokeh._arrays import safe_div
 from jaxbokeh.surfaces._sag import sag_and_slope
 from jaxbokeh.trace import _status as st
 
 __all__ = ["quadric_hit", "asphere_hit"]
-
-
-def _safe_div(num, den):
-    ok = den != 0
-    return jnp.where(ok, num / jnp.where(ok, den, 1), 0)
 
 
 def quadric_hit(o, d, c, k):
@@ -105,7 +101,7 @@ def _cylinder(px, py, dx, dy, radius):
     aa = jnp.where(meets, a, 1)
     # no cancellation: the root with |b| + sq, then the other from the product c / a
     q = -(b + jnp.where(b >= 0, sq, -sq))
-    r1, r2 = q / aa, jnp.where(q != 0, c / jnp.where(q != 0, q, 1), 0)  # q = 0: double 0
+    r1, r2 = q / aa, safe_div(c, q)  # q = 0: double 0
     s_in, s_out = jnp.minimum(r1, r2), jnp.maximum(r1, r2)
     axial_inside = (a == 0) & (c <= 0)
     s_in = jnp.where(meets, s_in, jnp.where(axial_inside, -jnp.inf, jnp.inf))
@@ -162,7 +158,7 @@ def asphere_hit(o, d, surf, solver, tol, implicit=True):
     if not solver.needs_bracket:  # e.g. Newton from the vertex plane: its own test decides
         bracketed = jnp.ones_like(bracketed)
     val, der = f(s0, *args)
-    step = _safe_div(val, der)
+    step = safe_div(val, der)
     inside = (s0 - step >= jnp.minimum(lo, hi)) & (s0 - step <= jnp.maximum(lo, hi))
     if not solver.needs_bracket:
         inside = jnp.ones_like(inside)
@@ -184,7 +180,7 @@ def asphere_hit(o, d, surf, solver, tol, implicit=True):
         # twice, which the bound cannot rule out (AMBIGUOUS)
         leaves = ends & cut & (fa <= 0) & (fb < 0)
         mw = stop(_bend_along(bend, start, hi - lo)) * (hi - lo) ** 2
-        u = jnp.clip(0.5 + _safe_div(fb - fa, mw), 0, 1)
+        u = jnp.clip(0.5 + safe_div(fb - fa, mw), 0, 1)
         crossing = fa * (1 - u) + fb * u + 0.5 * mw * u * (1 - u) >= 0
         code = jnp.where(leaves & crossing, st.AMBIGUOUS, code)
         t = jnp.where(leaves & ~crossing, ta + hi, t)

@@ -23,6 +23,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax.sharding import Mesh, PartitionSpec as P
 
+from jaxbokeh._arrays import safe_div
 from jaxbokeh.glass._dispersion import basis_index, ndvd_coefficients, wavelength_basis
 from jaxbokeh.lens._system import LensSystem
 from jaxbokeh.solvers._false_position import AbstractBracketSolver, FalsePosition
@@ -252,7 +253,7 @@ def _trace_chunk(
     # to the image plane (flat, unvignetted)
     z = z - lens.thickness[-1]
     ok = dz > 0
-    t = jnp.where(ok, -z / jnp.where(ok, dz, 1), 0)
+    t = safe_div(-z, dz, ok)
     alive = (fail == 0) & ok
     fail = jnp.where((fail == 0) & ~ok, st.MISSED + 8 * (lens.num_surfaces + 1), fail)
     ix, iy = x + t * dx, y + t * dy  # on the image plane
