@@ -1,4 +1,10 @@
-"""Reading prescriptions, lenses and rays from files; image files (OpenImageIO)."""
+"""Reading prescriptions, lenses and rays from files; image files (OpenImageIO).
+
+May import: jaxbokeh._arrays, jaxbokeh.glass, jaxbokeh.surfaces, jaxbokeh.solvers, jaxbokeh.lens,
+jaxbokeh.trace, jaxbokeh.grinder, jaxbokeh.render, jaxbokeh.fourier, jaxbokeh.scene (and jax,
+equinox, jaxtyping, numpy, yaml, matplotlib, OpenImageIO, refractiveindex). It reads and writes
+formats only: what it reads becomes a Scene or a lens, and no numerics live here.
+"""
 
 from jaxbokeh.io._errors import InputError, OutputError, show_value
 from jaxbokeh.io._image import (
