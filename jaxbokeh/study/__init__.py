@@ -9,7 +9,7 @@ reference tracer (`jaxbokeh.study.reference_tracer`) and the adapters that feed 
 here needs Optiland or ray-optics until it is called).
 
 May import: jaxbokeh, jaxbokeh.glass, jaxbokeh.surfaces, jaxbokeh.solvers, jaxbokeh.lens,
-jaxbokeh.trace, jaxbokeh.grinder, jaxbokeh.render, jaxbokeh.fourier, jaxbokeh.scene, jaxbokeh.io (and jax,
-equinox, jaxtyping, numpy, optiland, rayoptics, opticalglass). Their public API only, never a
+jaxbokeh.trace, jaxbokeh.grinder, jaxbokeh.render, jaxbokeh.fourier, jaxbokeh.scene,
+jaxbokeh.io (and jax, equinox, jaxtyping, numpy, optiland, rayoptics, opticalglass). Their public API only, never a
 private module of one; nothing in jaxbokeh imports it.
 """
