@@ -10,6 +10,6 @@ here needs Optiland or ray-optics until it is called).
 
 May import: jaxbokeh, jaxbokeh.glass, jaxbokeh.surfaces, jaxbokeh.solvers, jaxbokeh.lens,
 jaxbokeh.trace, jaxbokeh.grinder, jaxbokeh.render, jaxbokeh.fourier, jaxbokeh.scene,
-jaxbokeh.io (and jax, equinox, jaxtyping, numpy, optiland, rayoptics, opticalglass). Their public API only, never a
-private module of one; nothing in jaxbokeh imports it.
+jaxbokeh.io (and jax, equinox, jaxtyping, numpy, optiland, rayoptics, opticalglass).
+Their public API only, never a private module of one; nothing in jaxbokeh imports it.
 """
