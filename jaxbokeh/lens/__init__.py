@@ -1,6 +1,7 @@
 """Lens systems as pytrees, their construction from prescriptions, and paraxial data.
 
-May import: jaxbokeh._arrays, jaxbokeh.glass, jaxbokeh.surfaces, jaxbokeh.solvers (and jax, equinox, jaxtyping, numpy).
+May import: jaxbokeh._arrays, jaxbokeh.glass, jaxbokeh.surfaces, jaxbokeh.solvers (and jax,
+equinox, jaxtyping, numpy).
 """
 
 from jaxbokeh.lens._build import lens_from_prescription, rebuild_proxies
