@@ -4,6 +4,8 @@ YAML is read with the bounded reader, and the documented `solver:` block renders
 
 from __future__ import annotations
 
+import dataclasses
+import inspect
 import math
 import pathlib
 
@@ -192,7 +194,98 @@ def test_limits_are_module_constants():
     assert (rc.RAYS_MIN, rc.RAYS_MAX, rc.SENSOR_PIXELS_MAX) == (8, 4096, 8192)
     assert rc.RENDER_LIMITS["frft.pad"] == (1, rc.FRFT_PAD_MAX)
     assert rc.GRINDER_LIMITS["dust_opacity"][:2] == (0.0, 1.0)
-    assert set(rc.GRINDER_LIMITS) | {"dust_image"} == rc._GRINDER_PARAMS
+
+
+def test_grinder_keys_are_grinder_params_keywords():
+    """The config's grinder.params keys are GrinderParams' keywords (but seed and key), and
+    each has exactly one limit declared next to the class: a keyword added to GrinderParams
+    without a limit, or a limit left for a removed keyword, fails here."""
+    from jaxbokeh.grinder import PARAM_LIMITS, GrinderParams
+
+    keywords = set(inspect.signature(GrinderParams.__init__).parameters) - {"self", "seed", "key"}
+    assert keywords == set(PARAM_LIMITS) == rc._GRINDER_PARAMS
+    assert rc.GRINDER_LIMITS is PARAM_LIMITS
+
+
+def _at(limit, bound):
+    value = int(bound) if limit.kind in ("int", "ints") else float(bound)
+    return [value] if limit.kind in ("ints", "floats") else value
+
+
+@pytest.mark.parametrize("end", ["low", "high"])
+def test_grinder_limits_are_accepted_by_grinder_params(tmp_path, end):
+    """Every grinder.params value at the end of its range reads from a config and builds a
+    GrinderParams (the limits are no wider than what the class accepts); the defaults of
+    GrinderParams lie inside the limits."""
+    from jaxbokeh.grinder import PARAM_LIMITS, GrinderParams
+
+    numeric = {k: lim for k, lim in PARAM_LIMITS.items() if lim.kind != "image"}
+    for key, lim in numeric.items():
+        bound = getattr(lim, end)
+        if end == "low" and lim.open_low:
+            bound = lim.low + 1e-3
+        params = {key: _at(lim, bound)}
+        if key == "jitter_harmonics":
+            params["jitter_spectrum"] = [1.0]
+        if key == "jitter_spectrum":  # one weight per default harmonic
+            params[key] = params[key] * len(rc._GRINDER_DEFAULTS["jitter_harmonics"])
+        text = f"lens: {RF50}\ngrinder: {{params: {params}}}\n".replace("'", "")
+        read = load_render_config(_write(tmp_path, text)).grinder.params
+        assert read[key] == (tuple(params[key]) if isinstance(params[key], list) else params[key])
+        GrinderParams(**read)
+    defaults = rc._GRINDER_DEFAULTS
+    for key, lim in numeric.items():
+        for v in np.atleast_1d(defaults[key]):
+            assert (lim.low < v if lim.open_low else lim.low <= v) and v <= lim.high, key
+
+
+def test_every_problem_is_collected(tmp_path):
+    """Five bad values in five blocks: one error listing all five, one per line, each
+    naming the file, the key and the value (the first problem first)."""
+    text = (f"lens: {RF50}\nrays: 4\nsensor: {{pixels: 0, pitch_mm: -1}}\n"
+            "focus: {method: sharp}\ngrinder: {params: {rings: 0, ringz: 3}}\ncolour: red\n")
+    path = _write(tmp_path, text)
+    with pytest.raises(RenderConfigError) as e:
+        load_render_config(path)
+    problems = e.value.problems
+    keys = [p.removeprefix(f"{path}: ").split(":")[0] for p in problems]
+    assert sorted(keys) == sorted(["colour", "rays", "sensor.pixels", "sensor.pitch_mm",
+                                   "focus.method", "grinder.params.rings",
+                                   "grinder.params.ringz"])  # fmt: skip
+    assert str(e.value).splitlines() == list(problems)
+    assert all(p.startswith(f"{path}: ") for p in problems)
+    assert f"{path}: rays: 4: expected an integer 8 <= rays" in str(e.value)
+    assert "grinder.params.ringz: 3: unknown key (did you mean rings?)" in str(e.value)
+
+
+@pytest.mark.parametrize(("extra", "key"), [
+    ("sensor: {pixels: 0}\nfrft: {pad: 4}", "sensor.pixels"),  # no pad x pixels check
+    ("sensor: {pixels: 4096}\nfrft: {pad: 100}", "frft.pad"),  # the range, not the product
+    ("sensor: {pixels: 1e9, pitch_mm: 1}", "sensor.pixels"),
+    ("light: {position_mm: [0, .nan, 5]}", "light.position_mm[1]"),  # no z < 0 check
+    ("entrance_window_mm: [2, 1, .nan, 0]", "entrance_window_mm[2]"),  # no order check
+    ("aperture: {shape: star, blades: 3}", "aperture.shape"),  # no "only with polygon"
+    ("grinder: {params: {jitter_harmonics: [0], jitter_spectrum: [1, 2]}}",
+     "grinder.params.jitter_harmonics[0]"),
+    ("sensor: 3\nfrft: {pad: 8}", "sensor"),
+])  # fmt: skip
+def test_checks_on_two_values_wait_for_both(tmp_path, extra, key):
+    path = _write(tmp_path, f"lens: {RF50}\n{extra}\n")
+    with pytest.raises(RenderConfigError) as e:
+        load_render_config(path)
+    assert len(e.value.problems) == 1, e.value.problems
+    assert e.value.problems[0].startswith(f"{path}: {key}: "), e.value.problems
+
+
+def test_many_problems_are_shown_short(tmp_path):
+    keys = "".join(f"k{i}: {i}\n" for i in range(300))
+    with pytest.raises(RenderConfigError) as e:
+        load_render_config(_write(tmp_path, f"lens: {RF50}\n{keys}"))
+    assert len(e.value.problems) == 300
+    lines = str(e.value).splitlines()
+    assert len(lines) == rc.MAX_PROBLEMS_SHOWN + 1 and lines[-1] == "(250 more problems not shown)"
+    again = RenderConfigError(str(RenderConfigError(e.value.problems[:3])))
+    assert again.problems == e.value.problems[:3]
 
 
 def test_limits_themselves_are_accepted(tmp_path):
@@ -302,17 +395,114 @@ def test_a_solver_block_renders(tmp_path):
     """The documented `solver: {method: false_position, iterations: 2}` block (it crashed with
     `make_solver() got an unexpected keyword argument 'method'`): it is the solver used, and
     it renders the texture the default solver does (tiny: 16^2 rays, 32^2 pixels)."""
-    from jaxbokeh.io._render_run import render_config, setup_render
+    import jaxbokeh
     from jaxbokeh.solvers import FalsePosition
 
     base = (
         f"lens: {COMPACT}\nrays: 16\nsensor: {{pixels: 32}}\nfocus: {{object_distance_mm: 1e3}}\n"
     )
     block = "solver: {method: false_position, iterations: 2}\n"
-    setup = setup_render(load_render_config(_write(tmp_path, base + block)))
-    assert setup.solver == FalsePosition(2)
-    image, _ = render_config(setup, progress=False)
-    plain, _ = render_config(setup_render(load_render_config(_write(tmp_path, base, "p.yaml"))),
-                             progress=False)  # fmt: skip
+    scene = jaxbokeh.load_scene(_write(tmp_path, base + block))
+    assert scene.solver == FalsePosition(2)
+    image, _ = jaxbokeh.render_scene(scene)
+    plain, _ = jaxbokeh.render_scene(jaxbokeh.load_scene(_write(tmp_path, base, "p.yaml")))
+    image, plain = np.asarray(image), np.asarray(plain)
     assert np.isfinite(image).all() and image.sum() > 0
     np.testing.assert_allclose(image.sum(), plain.sum(), rtol=1e-4)
+
+
+# ---------------------------------------------------------------------------------------
+# writing: config_mapping and write_render_config read back to the same RenderConfig
+# ---------------------------------------------------------------------------------------
+
+
+def _round_trip(cfg, path):
+    written = rc.write_render_config(rc.config_mapping(cfg), path)
+    assert written == path
+    back = load_render_config(path)
+    assert dataclasses.replace(back, path=cfg.path) == cfg
+    return path.read_text()
+
+
+SHIPPED = sorted(p.name for p in (ROOT / "configs" / "bokeh").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_shipped_configs_round_trip(tmp_path, name):
+    cfg = load_render_config(ROOT / "configs" / "bokeh" / name)
+    text = _round_trip(cfg, tmp_path / name)
+    assert str(cfg.lens) in text  # /tmp and the checkout share no directory: absolute
+
+
+def _every_key(tmp_path):
+    """Two configs that together use every key (a polygon, a field angle and a pixel pitch;
+    a texture, a positioned light and a sensor size), with their files beside them."""
+    import shutil
+
+    from jaxbokeh.grinder import PARAM_LIMITS
+
+    (tmp_path / "lenses").mkdir()
+    shutil.copy(RF50, tmp_path / "lenses" / "rf50.yaml")
+    shutil.copy(ROOT / "configs" / "bokeh" / "dust" / "specks.png", tmp_path / "specks.png")
+    params = {k: _at(lim, lim.high) for k, lim in PARAM_LIMITS.items() if lim.kind != "image"}
+    params |= {"jitter_harmonics": [1, 2, 7], "jitter_spectrum": [1.0, 1 / 3, 0.1 + 0.2],
+               "ring_width": 0.35, "dust_image": "specks.png"}  # fmt: skip
+    common = {
+        "lens": "lenses/rf50.yaml", "wavelength_nm": 550.123456789012,
+        "focus": {"object_distance_mm": 2000.0 / 3, "defocus_mm": -1e-7, "method": "rms"},
+        "rays": 64, "solver": {"method": "illinois", "iterations": 5},
+        "png": {"exposure": 2.5e-300, "percentile": 99.99},
+        "frft": {"alpha": -0.7, "pad": 3},
+        "grinder": {"surfaces": [0, 3], "resolution": None, "seed": 7, "params": params},
+        "entrance_window_mm": [-1 / 3, 2.0, -1e-9, 12.75],
+    }  # fmt: skip
+    a = {**common, "name": "polygon",
+         "light": {"field_deg": 12.5, "distance_mm": float("inf"), "azimuth_deg": -30.0},
+         "aperture": {"shape": "polygon", "radius_mm": 7.1, "softness_mm": 0.01, "blades": 9,
+                      "rotation_deg": 17.0, "blade_curvature": 0.25},
+         "sensor": {"pixels": 96, "pitch_mm": 0.0041, "centre_mm": [0.5, -0.25]}}  # fmt: skip
+    b = {**common, "name": "texture", "frft": {"alpha": "auto", "pad": 1},
+         "light": {"position_mm": [1.0, -2.0, -5000.0]},
+         "aperture": {"shape": "texture", "file": "specks.png"},
+         "sensor": {"pixels": 64, "size_mm": 1.5}}  # fmt: skip
+    return a, b
+
+
+def test_every_key_round_trips(tmp_path):
+    """Configs using every key read back equal after config_mapping + write_render_config,
+    with every float the same float64, .inf as .inf, and the lens and image paths written
+    relative to the config's directory."""
+    import yaml
+
+    for mapping in _every_key(tmp_path):
+        cfg = load_render_config(rc.write_render_config(mapping, tmp_path / "first.yaml"))
+        assert set(rc.config_mapping(cfg)) == rc.RENDER_KEYS
+        text = _round_trip(cfg, tmp_path / "out" / "again.yaml")
+        data = yaml.safe_load(text)
+        assert data["lens"] == "../lenses/rf50.yaml", text
+        assert data["grinder"]["params"]["dust_image"] == "../specks.png"
+        if cfg.aperture.file is not None:
+            assert data["aperture"]["file"] == "../specks.png"
+        if cfg.light.position_mm is None:
+            assert "distance_mm: .inf" in text
+        assert cfg.focus.object_distance_mm == 2000.0 / 3 and cfg.png.exposure == 2.5e-300
+        assert cfg.grinder.params["jitter_spectrum"] == (1.0, 1 / 3, 0.1 + 0.2)
+        assert cfg.window_mm == (-1 / 3, 2.0, -1e-9, 12.75)
+
+
+def test_writer_takes_numpy_values_and_refuses_a_bad_config(tmp_path):
+    """NumPy scalars and arrays are written as plain numbers and lists; a mapping that would
+    not read back is a RenderConfigError naming the file and key, and nothing is written."""
+    mapping = {"lens": str(RF50), "wavelength_nm": np.float32(550.0),
+               "sensor": {"pixels": np.int64(32), "centre_mm": np.array([0.25, -1.0])}}
+    cfg = load_render_config(rc.write_render_config(mapping, tmp_path / "np.yaml"))
+    assert cfg.sensor.pixels == 32 and cfg.sensor.centre_mm == (0.25, -1.0)
+    assert cfg.wavelength_nm == 550.0 and cfg.name == "np"
+    bad = tmp_path / "bad.yaml"
+    with pytest.raises(RenderConfigError) as e:
+        rc.write_render_config({**mapping, "rays": 3, "colour": 1}, bad)
+    assert len(e.value.problems) == 2
+    assert all(p.startswith(f"{bad}: ") for p in e.value.problems), e.value.problems
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["np.yaml"]
+    with pytest.raises(TypeError, match="sensor.pixels"):
+        rc.write_render_config({**mapping, "sensor": {"pixels": object()}}, bad)

@@ -19,7 +19,7 @@ from jaxbokeh.grinder._field import (
     transmission,
 )
 from jaxbokeh.grinder._hook import AbstractGrinderSurface, AnalyticGrinder, perturb
-from jaxbokeh.grinder._params import GrinderParams
+from jaxbokeh.grinder._params import PARAM_LIMITS, GrinderParams, ParamLimit
 from jaxbokeh.grinder._texture import (
     HeightMap,
     NormalMap,
@@ -35,12 +35,14 @@ from jaxbokeh.grinder._texture import (
 
 __all__ = [
     "NM_PER_MM",
+    "PARAM_LIMITS",
     "AbstractGrinderSurface",
     "AbstractHeightField",
     "AnalyticGrinder",
     "GrinderParams",
     "HeightMap",
     "NormalMap",
+    "ParamLimit",
     "SinusoidalRing",
     "analytic_slope",
     "grid",

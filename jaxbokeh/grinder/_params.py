@@ -10,6 +10,8 @@ Thesis: Joo 2016, Section 4, Fig. 4.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import equinox as eqx
 import jax.numpy as jnp
 import jax.random as jr
@@ -20,7 +22,46 @@ from jaxbokeh.grinder._field import AbstractHeightField, _cast, _coords, _leaf
 from jaxbokeh.grinder._noise import value_noise
 from jaxbokeh.grinder._rings import ring_height
 
-__all__ = ["GrinderParams"]
+__all__ = ["GrinderParams", "PARAM_LIMITS", "ParamLimit"]
+
+
+class ParamLimit(NamedTuple):
+    """The values a config may give one `GrinderParams` keyword: low <= value <= high
+    (low < value where `open_low`), in `unit`. kind: "int", "float", "floats" (a number or a
+    list of numbers), "ints" (a list of integers), "image" (an image file, no range)."""
+
+    low: float | None
+    high: float | None
+    kind: str
+    unit: str = ""
+    open_low: bool = False
+
+
+# the limits of every `GrinderParams.__init__` keyword but `seed` and `key` (which a config
+# gives as `grinder.seed`); tests/test_render_config.py checks that the two sets agree
+PARAM_LIMITS: dict[str, ParamLimit] = {
+    "rings": ParamLimit(1, 2000, "int"),
+    "ring_amplitude": ParamLimit(0.0, 1000.0, "float", "nm"),
+    "ring_profile": ParamLimit(-100.0, 100.0, "floats"),
+    "ring_width": ParamLimit(0.0, 100.0, "float", open_low=True),  # of the ring spacing
+    "spacing_irregularity": ParamLimit(0.0, 10.0, "float"),
+    "amplitude_irregularity": ParamLimit(0.0, 10.0, "float"),
+    "jitter_amplitude": ParamLimit(0.0, 10.0, "float", "mm"),
+    "jitter_harmonics": ParamLimit(1, 64, "ints"),  # cycles per turn
+    "jitter_spectrum": ParamLimit(0.0, 1000.0, "floats"),
+    "jitter_coherence": ParamLimit(0.0, 1.0, "float"),
+    "noise_level": ParamLimit(0.0, 1000.0, "float", "nm"),
+    "noise_cells": ParamLimit(1, 4096, "int"),
+    "dust_density": ParamLimit(0.0, 10.0, "float", "1/mm^2"),
+    "fungus_density": ParamLimit(0.0, 10.0, "float", "1/mm^2"),
+    "dust_size": ParamLimit(0.0, 10.0, "float", "mm"),
+    "dust_opacity": ParamLimit(0.0, 1.0, "float"),
+    "dust_height": ParamLimit(0.0, 1000.0, "float", "nm"),
+    "dust_max": ParamLimit(0, 1024, "int"),
+    "filaments": ParamLimit(0, 64, "int"),
+    "filament_segments": ParamLimit(1, 64, "int"),
+    "dust_image": ParamLimit(None, None, "image"),
+}
 
 
 def _count(name, value, minimum):

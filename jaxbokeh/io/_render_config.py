@@ -23,24 +23,42 @@
     entrance_window_mm: [x0, x1, y0, y1]   # optional: the ray grid on the entrance plane
                                       # (mm; null: probed from the lens)
 
+One schema: each block is a frozen dataclass (`FocusConfig`, ...) whose fields are the
+block's keys; the grinder's keys and ranges are `jaxbokeh.grinder.PARAM_LIMITS` (every
+`GrinderParams` keyword), the solver methods `jaxbokeh.solvers.SOLVERS`.
+
 The file is read by the bounded safe YAML reader (`jaxbokeh.io._yaml`: size, depth and
 alias limits; duplicate keys are errors). Unknown keys are errors, and every value is
 checked against its range before anything is built: sizes that set memory (rays, sensor
 pixels, FrFT pad, grinder resolution and pools) against the limits below, stated in the
-message with the memory the value would take. Every error reads
-`file: key: value: why`, the value shortened (`show_value`).
+message with the memory the value would take. Every problem in a file is collected into
+one `RenderConfigError` (`problems`, one line each, `file: key: value: why`, the value
+shortened by `show_value`); a check that combines two values runs when both are valid.
+
+`config_mapping(cfg)` is the plain mapping that reads back to `cfg`, and
+`write_render_config(mapping, path)` writes one as YAML (floats as `repr`, so they read
+back to the same float64; `.inf`; paths relative to the file where they share a directory).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import difflib
+import inspect
 import math
+import numbers
+import os
 import pathlib
+from collections.abc import Sequence
 
+import yaml
+
+from jaxbokeh.grinder import PARAM_LIMITS, GrinderParams
 from jaxbokeh.io._errors import InputError, show_value
 from jaxbokeh.io._lens_io import WAVELENGTH_RANGE_NM
+from jaxbokeh.io._outputs import atomic_paths, check_output_file
 from jaxbokeh.io._yaml import YamlError, read_yaml, yaml_number
+from jaxbokeh.solvers import SOLVERS
 
 __all__ = [
     "ApertureConfig",
@@ -53,7 +71,11 @@ __all__ = [
     "SensorConfig",
     "SolverConfig",
     "RenderConfigError",
+    "config_mapping",
     "load_render_config",
+    "write_render_config",
+    "APERTURE_SHAPES",
+    "FOCUS_METHODS",
     "RENDER_KEYS",
     "RENDER_LIMITS",
     "GRINDER_LIMITS",
@@ -75,8 +97,9 @@ ANGLE_MAX_DEG = 360.0  # |azimuth_deg|, |rotation_deg|
 DISTANCE_MAX_MM = 1e9  # finite object and light distances (1000 km; beyond: .inf)
 POSITION_MAX_MM = 1e6  # |light.position_mm| components
 DEFOCUS_MAX_MM = 1000.0  # |focus.defocus_mm|
-LENGTH_MAX_MM = 1000.0  # aperture radius and softness, sensor size and centre
+LENGTH_MAX_MM = 1000.0  # aperture radius and softness, sensor size, centre, entrance window
 NAME_MAX_CHARS = 200  # `name`: a plain file stem
+MAX_PROBLEMS_SHOWN = 50  # lines of one error message (`problems` holds them all)
 
 RENDER_LIMITS = {
     "rays": (RAYS_MIN, RAYS_MAX),
@@ -89,64 +112,33 @@ RENDER_LIMITS = {
     "wavelength_nm": (WAVELENGTH_MIN_NM, WAVELENGTH_MAX_NM),
     "light.field_deg": (-FIELD_MAX_DEG, FIELD_MAX_DEG),
     "focus.defocus_mm": (-DEFOCUS_MAX_MM, DEFOCUS_MAX_MM),
+    "entrance_window_mm": (-LENGTH_MAX_MM, LENGTH_MAX_MM),
     "name": (1, NAME_MAX_CHARS),
 }
 
-# grinder.params: (low, high, kind, unit); kind: "int", "float", "floats" (a number or a
-# list), "ints" (a list); see jaxbokeh.grinder.GrinderParams for what each one means
-GRINDER_LIMITS = {
-    "rings": (1, 2000, "int", ""),
-    "ring_amplitude": (0.0, 1000.0, "float", "nm"),
-    "ring_profile": (-100.0, 100.0, "floats", ""),
-    "ring_width": (0.0, 100.0, "float", ""),  # a fraction of the ring spacing, > 0
-    "spacing_irregularity": (0.0, 10.0, "float", ""),
-    "amplitude_irregularity": (0.0, 10.0, "float", ""),
-    "jitter_amplitude": (0.0, 10.0, "float", "mm"),
-    "jitter_harmonics": (1, 64, "ints", ""),  # cycles per turn
-    "jitter_spectrum": (0.0, 1000.0, "floats", ""),
-    "jitter_coherence": (0.0, 1.0, "float", ""),
-    "noise_level": (0.0, 1000.0, "float", "nm"),
-    "noise_cells": (1, 4096, "int", ""),
-    "dust_density": (0.0, 10.0, "float", "1/mm^2"),
-    "fungus_density": (0.0, 10.0, "float", "1/mm^2"),
-    "dust_size": (0.0, 10.0, "float", "mm"),
-    "dust_opacity": (0.0, 1.0, "float", ""),
-    "dust_height": (0.0, 1000.0, "float", "nm"),
-    "dust_max": (0, 1024, "int", ""),
-    "filaments": (0, 64, "int", ""),
-    "filament_segments": (1, 64, "int", ""),
-}
+# grinder.params: one entry per jaxbokeh.grinder.GrinderParams keyword (but seed, key),
+# declared next to the class: (low, high, kind, unit, open_low)
+GRINDER_LIMITS = PARAM_LIMITS
 _LIST_MAX = 64  # entries of a list parameter (ring_profile, jitter_*, grinder.surfaces)
-_OPEN_BELOW = {"ring_width"}  # > low, not >= low
 
-RENDER_KEYS = {
-    "name", "lens", "wavelength_nm", "focus", "light", "aperture", "sensor", "rays", "solver",
-    "png", "frft", "grinder", "entrance_window_mm",
-}  # fmt: skip
-_SUB = {
-    "focus": {"object_distance_mm", "defocus_mm", "method"},
-    "light": {"field_deg", "distance_mm", "azimuth_deg", "position_mm"},
-    "aperture": {
-        "shape",
-        "blades",
-        "rotation_deg",
-        "blade_curvature",
-        "radius_mm",
-        "softness_mm",
-        "file",
-    },  # fmt: skip
-    "sensor": {"pixels", "size_mm", "pitch_mm", "centre_mm"},
-    "solver": {"method", "iterations"},
-    "png": {"exposure", "percentile"},
-    "frft": {"alpha", "pad"},
-    "grinder": {"surfaces", "resolution", "seed", "params"},
-}
+APERTURE_SHAPES = ("circle", "polygon", "texture")
+FOCUS_METHODS = ("paraxial", "rms")  # jaxbokeh.trace.focus(method=...)
 _POLYGON_ONLY = ("blades", "rotation_deg", "blade_curvature")
-_GRINDER_PARAMS = set(GRINDER_LIMITS) | {"dust_image"}
+_PATH_KEYS = (("lens",), ("aperture", "file"), ("grinder", "params", "dust_image"))
 
 
 class RenderConfigError(InputError):
-    """A render config that cannot be used; names the file, the key and the value."""
+    """A render config that cannot be used: every problem found in it (`problems`, each
+    `file: key: value: why`), one per line in the message (the first problem first)."""
+
+    def __init__(self, problems: str | Sequence[str]):
+        if isinstance(problems, str):  # a message (one problem a line) made again from text
+            problems = problems.splitlines() or [problems]
+        self.problems = tuple(problems)
+        lines = list(self.problems[:MAX_PROBLEMS_SHOWN])
+        if len(self.problems) > MAX_PROBLEMS_SHOWN:
+            lines.append(f"({len(self.problems) - MAX_PROBLEMS_SHOWN} more problems not shown)")
+        super().__init__("\n".join(lines))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -256,22 +248,55 @@ class RenderConfig:
     window_mm: tuple[float, float, float, float] | None = None
 
 
-def _err(path, key, value, why):
-    return RenderConfigError(f"{path}: {key}: {show_value(value)}: {why}")
+_BLOCKS = {
+    "focus": FocusConfig,
+    "light": LightConfig,
+    "aperture": ApertureConfig,
+    "sensor": SensorConfig,
+    "solver": SolverConfig,
+    "png": PngConfig,
+    "frft": FrftConfig,
+    "grinder": GrinderConfig,
+}
+# the keys of each block: its dataclass's fields
+_SUB = {k: {f.name for f in dataclasses.fields(c)} for k, c in _BLOCKS.items()}
+# the top-level keys: RenderConfig's fields (window_mm written entrance_window_mm)
+RENDER_KEYS = {f.name for f in dataclasses.fields(RenderConfig)} - {"path", "window_mm"} | {
+    "entrance_window_mm"
+}
+# grinder.params: GrinderParams' keywords (seed and key are not params: `grinder.seed`)
+_GRINDER_DEFAULTS = {
+    k: p.default
+    for k, p in inspect.signature(GrinderParams.__init__).parameters.items()
+    if k not in ("self", "seed", "key")
+}
+_GRINDER_PARAMS = set(_GRINDER_DEFAULTS)
 
 
-def _unknown(path, prefix, key, value, known, see="the README"):
+class _Check:
+    """The problems found in one config so far, each `file: key: value: why`."""
+
+    def __init__(self, path: pathlib.Path):
+        self.path = path
+        self.problems: list[str] = []
+
+    def bad(self, key, value, why) -> None:
+        """Record one problem (and return None: the checked value is unusable)."""
+        self.problems.append(f"{self.path}: {key}: {show_value(value)}: {why}")
+
+
+def _unknown(c: _Check, prefix, key, value, known, see="the README"):
     """An unknown key: the close known names if any, else all of them (when few)."""
     text = str(key)
     name = text if len(text) <= 40 else show_value(text, 40)
     close = difflib.get_close_matches(text, sorted(known), n=3, cutoff=0.6)
     if close:
         hint = f"did you mean {' or '.join(close)}?"
-    elif len(known) <= 12:
+    elif len(known) <= 14:
         hint = f"known: {', '.join(sorted(known))}"
     else:
         hint = f"{len(known)} known: see {see}"
-    return _err(path, f"{prefix}{name}", value, f"unknown key ({hint})")
+    c.bad(f"{prefix}{name}", value, f"unknown key ({hint})")
 
 
 def _fmt(x) -> str:
@@ -282,103 +307,124 @@ def _gb(nbytes: float) -> str:
     return f"{nbytes / 1e9:.3g} GB"
 
 
-def _number(path, key, value, *, positive=False, allow_inf=False, integer=False):
-    """A finite number (or .inf where allowed); an integer where asked (not 2.5, not 2.0)."""
+def _number(c: _Check, key, value, *, positive=False, allow_inf=False, integer=False):
+    """A finite number (or .inf where allowed); an integer where asked (not 2.5, not 2.0);
+    None (a problem recorded) otherwise."""
     if isinstance(value, str) and value.strip().lower() in ("inf", ".inf", "infinity"):
         value = math.inf
     x = yaml_number(value)
     if x is None:
-        raise _err(path, key, value, "expected a number")
+        return c.bad(key, value, "expected a number")
     if integer and not isinstance(value, int):
-        raise _err(path, key, value, "expected an integer")
+        return c.bad(key, value, "expected an integer")
     if math.isnan(x) or (math.isinf(x) and not (allow_inf and x > 0)):
-        raise _err(path, key, value, "expected a finite number")
+        return c.bad(key, value, "expected a finite number")
     if positive and x <= 0:
-        raise _err(path, key, value, "expected a positive number")
+        return c.bad(key, value, "expected a positive number")
     return value if integer else x
 
 
-def _within(path, key, value, lo, hi, *, integer=False, open_lo=False, open_hi=False,
+def _within(c: _Check, key, value, lo, hi, *, integer=False, open_lo=False, open_hi=False,
             unit="", limit=""):  # fmt: skip
-    """A number in [lo, hi] (open ends where asked); the range (and its constant) in the
-    message."""
-    x = _number(path, key, value, integer=integer)
+    """A number in [lo, hi] (open ends where asked), else None with the range (and its
+    constant) in the problem."""
+    x = _number(c, key, value, integer=integer)
+    if x is None:
+        return None
     if (x <= lo if open_lo else x < lo) or (x >= hi if open_hi else x > hi):
         lo_s = f"{_fmt(lo)} {'<' if open_lo else '<='}"
         hi_s = f"{'<' if open_hi else '<='} {_fmt(hi)}"
         what = "an integer" if integer else "a number"
         unit = f" {unit}" if unit else ""
         limit = f" ({limit})" if limit else ""
-        raise _err(path, key, value, f"expected {what} {lo_s} {key} {hi_s}{unit}{limit}")
+        return c.bad(key, value, f"expected {what} {lo_s} {key} {hi_s}{unit}{limit}")
     return x
 
 
-def _distance(path, key, value):
+def _distance(c: _Check, key, value):
     """A positive distance in mm, .inf for infinity, finite ones up to DISTANCE_MAX_MM."""
-    x = _number(path, key, value, positive=True, allow_inf=True)
-    if math.isfinite(x) and x > DISTANCE_MAX_MM:
-        raise _err(path, key, value, f"expected at most {DISTANCE_MAX_MM:g} mm "
-                                     f"(DISTANCE_MAX_MM) or .inf for infinity")  # fmt: skip
+    x = _number(c, key, value, positive=True, allow_inf=True)
+    if x is not None and math.isfinite(x) and x > DISTANCE_MAX_MM:
+        return c.bad(key, value, f"expected at most {DISTANCE_MAX_MM:g} mm (DISTANCE_MAX_MM) "
+                                 f"or .inf for infinity")  # fmt: skip
     return x
 
 
-def _block(path, raw, key):
+def _point(c: _Check, key, value, n, bound, limit, names="xyz"):
+    """A list of `n` numbers within +-bound mm, as a tuple (None if any is bad)."""
+    if not isinstance(value, list) or len(value) != n:
+        return c.bad(key, value, f"expected [{', '.join(names[:n])}] in mm")
+    items = [
+        _within(c, f"{key}[{i}]", v, -bound, bound, unit="mm", limit=limit)
+        for i, v in enumerate(value)
+    ]
+    return None if None in items else tuple(items)
+
+
+def _block(c: _Check, raw, key):
+    """The mapping under `key` ({} if absent or null; None, a problem, if not a mapping);
+    each unknown key in it is a problem."""
     block = raw.get(key)
     if block is None:
-        block = {}
+        return {}
     if not isinstance(block, dict):
-        raise _err(path, key, block, "expected a mapping")
-    unknown = sorted(set(block) - _SUB[key], key=str)
-    if unknown:
-        raise _unknown(path, f"{key}.", unknown[0], block[unknown[0]], _SUB[key])
+        return c.bad(key, block, "expected a mapping")
+    for k in sorted(set(block) - _SUB[key], key=str):
+        _unknown(c, f"{key}.", k, block[k], _SUB[key])
     return block
 
 
-def _resolve(path: pathlib.Path, key: str, value) -> pathlib.Path:
+def _resolve(c: _Check, key: str, value) -> pathlib.Path | None:
     if not isinstance(value, str) or not value or "\0" in value:
-        raise _err(path, key, value, "expected a file path")
-    for base in (path.parent, pathlib.Path.cwd()):
+        return c.bad(key, value, "expected a file path")
+    for base in (c.path.parent, pathlib.Path.cwd()):
         candidate = (base / value).resolve()
         if candidate.is_file():
             return candidate
         if candidate.exists():
-            raise _err(path, key, value, f"not a file: {show_value(str(candidate))}")
-    raise _err(path, key, value, "file not found (relative to the config, then the cwd)")
+            return c.bad(key, value, f"not a file: {show_value(str(candidate))}")
+    return c.bad(key, value, "file not found (relative to the config, then the cwd)")
 
 
-def _name(path: pathlib.Path, raw) -> str:
-    """`name`: the stem of the output files, which must stay inside --out."""
-    value = raw.get("name", path.stem)
-    if isinstance(value, bool) or not isinstance(value, str | int):
-        raise _err(path, "name", value, "expected a file name (text)")
-    name = str(value)
-    why = None
+def _name_problem(name: str) -> str | None:
     if not name or name in (".", ".."):
-        why = "expected a non-empty file name"
-    elif len(name) > NAME_MAX_CHARS:
-        why = f"expected at most {NAME_MAX_CHARS} characters (NAME_MAX_CHARS), got {len(name)}"
-    elif any(c in name for c in "/\\") or ".." in name:
-        why = "expected a plain file stem (no '/', '\\' or '..': outputs stay in --out)"
-    elif any(ord(c) < 32 or ord(c) == 127 for c in name):
-        why = "expected a plain file stem (no control characters)"
-    elif pathlib.PureWindowsPath(name).drive:
-        why = "expected a plain file stem (no drive letter)"
-    if why:
-        raise _err(path, "name", value, why)
-    return name
+        return "expected a non-empty file name"
+    if len(name) > NAME_MAX_CHARS:
+        return f"expected at most {NAME_MAX_CHARS} characters (NAME_MAX_CHARS), got {len(name)}"
+    if any(ch in name for ch in "/\\") or ".." in name:
+        return "expected a plain file stem (no '/', '\\' or '..': outputs stay in --out)"
+    if any(ord(ch) < 32 or ord(ch) == 127 for ch in name):
+        return "expected a plain file stem (no control characters)"
+    if pathlib.PureWindowsPath(name).drive:
+        return "expected a plain file stem (no drive letter)"
+    return None
 
 
-def _focus(path, raw):
-    f = _block(path, raw, "focus")
-    method = f.get("method", "paraxial")
-    if method not in ("paraxial", "rms"):
-        raise _err(path, "focus.method", method, "expected 'paraxial' or 'rms'")
+def _name(c: _Check, raw) -> str | None:
+    """`name`: the stem of the output files, which must stay inside --out."""
+    value = raw.get("name", c.path.stem)
+    if isinstance(value, bool) or not isinstance(value, str | int):
+        return c.bad("name", value, "expected a file name (text)")
+    why = _name_problem(str(value))
+    return c.bad("name", value, why) if why else str(value)
+
+
+def _choice(c: _Check, key, value, choices, why):
+    if isinstance(value, str) and value in choices:
+        return value
+    return c.bad(key, value, why)
+
+
+def _focus(c: _Check, raw):
+    f = _block(c, raw, "focus")
+    if f is None:
+        return None
     return FocusConfig(
         object_distance_mm=_distance(
-            path, "focus.object_distance_mm", f.get("object_distance_mm", math.inf)
+            c, "focus.object_distance_mm", f.get("object_distance_mm", math.inf)
         ),
         defocus_mm=_within(
-            path,
+            c,
             "focus.defocus_mm",
             f.get("defocus_mm", 0.0),
             -DEFOCUS_MAX_MM,
@@ -388,39 +434,43 @@ def _focus(path, raw):
             unit="mm",
             limit="DEFOCUS_MAX_MM",
         ),  # fmt: skip
-        method=method,
+        method=_choice(
+            c,
+            "focus.method",
+            f.get("method", "paraxial"),
+            FOCUS_METHODS,
+            "expected 'paraxial' or 'rms'",
+        ),  # fmt: skip
     )
 
 
-def _point(path, key, value, n, bound, limit):
-    if not isinstance(value, list) or len(value) != n:
-        raise _err(path, key, value, f"expected [{', '.join('xyz'[:n])}] in mm")
-    return tuple(
-        _within(path, f"{key}[{i}]", v, -bound, bound, unit="mm", limit=limit)
-        for i, v in enumerate(value)
-    )
-
-
-def _light(path, raw):
-    li = _block(path, raw, "light")
+def _light(c: _Check, raw):
+    li = _block(c, raw, "light")
+    if li is None:
+        return None
     if "position_mm" in li:
-        other = sorted(set(li) - {"position_mm"})
-        if other:
-            raise _err(path, f"light.{other[0]}", li[other[0]],
-                       "not used with light.position_mm (give one or the other)")  # fmt: skip
-        pos = _point(path, "light.position_mm", li["position_mm"], 3, POSITION_MAX_MM,
+        for k in sorted((set(li) & _SUB["light"]) - {"position_mm"}):
+            c.bad(f"light.{k}", li[k], "not used with light.position_mm (give one or the other)")
+        pos = _point(c, "light.position_mm", li["position_mm"], 3, POSITION_MAX_MM,
                      "POSITION_MAX_MM")  # fmt: skip
-        if pos[2] >= 0:
-            raise _err(path, "light.position_mm", list(pos), "the light must be in front (z < 0)")
+        if pos is not None and pos[2] >= 0:
+            pos = c.bad("light.position_mm", list(pos), "the light must be in front (z < 0)")
         return LightConfig(None, None, None, pos)
-    field = _within(path, "light.field_deg", li.get("field_deg", 0.0), -FIELD_MAX_DEG,
-                    FIELD_MAX_DEG, open_lo=True, open_hi=True, unit="degrees",
-                    limit="FIELD_MAX_DEG")  # fmt: skip
     return LightConfig(
-        field_deg=field,
-        distance_mm=_distance(path, "light.distance_mm", li.get("distance_mm", math.inf)),
+        field_deg=_within(
+            c,
+            "light.field_deg",
+            li.get("field_deg", 0.0),
+            -FIELD_MAX_DEG,
+            FIELD_MAX_DEG,
+            open_lo=True,
+            open_hi=True,
+            unit="degrees",
+            limit="FIELD_MAX_DEG",
+        ),  # fmt: skip
+        distance_mm=_distance(c, "light.distance_mm", li.get("distance_mm", math.inf)),
         azimuth_deg=_within(
-            path,
+            c,
             "light.azimuth_deg",
             li.get("azimuth_deg", 90.0),
             -ANGLE_MAX_DEG,
@@ -431,220 +481,255 @@ def _light(path, raw):
     )
 
 
-def _aperture(path, raw):
-    a = _block(path, raw, "aperture")
-    shape = a.get("shape", "circle")
-    if shape not in ("circle", "polygon", "texture"):
-        raise _err(path, "aperture.shape", shape, "expected circle, polygon or texture")
-    out = dict(shape=shape, radius_mm=None, blades=None, rotation_deg=None,
-               blade_curvature=None, file=None)  # fmt: skip
-    for key in _POLYGON_ONLY:
-        if key in a and shape != "polygon":
-            raise _err(path, f"aperture.{key}", a[key], f"only used with shape: polygon "
-                                                        f"(shape is {shape})")  # fmt: skip
-    if "file" in a and shape != "texture":
-        raise _err(path, "aperture.file", a["file"], f"only used with shape: texture "
-                                                     f"(shape is {shape})")  # fmt: skip
-    if a.get("radius_mm") is not None:
-        out["radius_mm"] = _within(path, "aperture.radius_mm", a["radius_mm"], 0.0,
-                                   LENGTH_MAX_MM, open_lo=True, unit="mm",
-                                   limit="LENGTH_MAX_MM")  # fmt: skip
-    out["softness_mm"] = _within(path, "aperture.softness_mm", a.get("softness_mm", 0.0), 0.0,
-                                 LENGTH_MAX_MM, unit="mm", limit="LENGTH_MAX_MM")  # fmt: skip
-    if shape == "polygon":
-        blades = _within(path, "aperture.blades", a.get("blades", 6), BLADES_MIN, BLADES_MAX,
-                         integer=True, limit="BLADES_MIN, BLADES_MAX")  # fmt: skip
-        curv = _within(path, "aperture.blade_curvature", a.get("blade_curvature", 0.0), 0.0, 1.0)
-        rot = _within(path, "aperture.rotation_deg", a.get("rotation_deg", 0.0),
-                      -ANGLE_MAX_DEG, ANGLE_MAX_DEG, unit="degrees")  # fmt: skip
-        out |= dict(blades=blades, blade_curvature=curv, rotation_deg=rot)
-    if shape == "texture":
-        out["file"] = _resolve(path, "aperture.file", a.get("file"))
-    return ApertureConfig(**out)
+def _polygon(c: _Check, a):
+    blades = _within(c, "aperture.blades", a.get("blades", 6), BLADES_MIN, BLADES_MAX,
+                     integer=True, limit="BLADES_MIN, BLADES_MAX")  # fmt: skip
+    rotation = _within(c, "aperture.rotation_deg", a.get("rotation_deg", 0.0), -ANGLE_MAX_DEG,
+                       ANGLE_MAX_DEG, unit="degrees")  # fmt: skip
+    curvature = _within(c, "aperture.blade_curvature", a.get("blade_curvature", 0.0), 0.0, 1.0)
+    return dict(blades=blades, rotation_deg=rotation, blade_curvature=curvature)
 
 
-def _rays(path, raw, override):
+def _aperture(c: _Check, raw):
+    a = _block(c, raw, "aperture")
+    if a is None:
+        return None
+    shape = _choice(
+        c,
+        "aperture.shape",
+        a.get("shape", "circle"),
+        APERTURE_SHAPES,
+        f"expected {', '.join(APERTURE_SHAPES[:-1])} or {APERTURE_SHAPES[-1]}",
+    )
+    if shape is not None:  # keys of another shape: only when the shape is known
+        for key in (*_POLYGON_ONLY, "file"):
+            wants = "texture" if key == "file" else "polygon"
+            if key in a and shape != wants:
+                c.bad(f"aperture.{key}", a[key], f"only used with shape: {wants} "
+                                                 f"(shape is {shape})")  # fmt: skip
+    radius = a.get("radius_mm")
+    if radius is not None:
+        radius = _within(c, "aperture.radius_mm", radius, 0.0, LENGTH_MAX_MM, open_lo=True,
+                         unit="mm", limit="LENGTH_MAX_MM")  # fmt: skip
+    softness = _within(c, "aperture.softness_mm", a.get("softness_mm", 0.0), 0.0,
+                       LENGTH_MAX_MM, unit="mm", limit="LENGTH_MAX_MM")  # fmt: skip
+    polygon = _polygon(c, a) if shape == "polygon" else dict.fromkeys(_POLYGON_ONLY)
+    file = _resolve(c, "aperture.file", a.get("file")) if shape == "texture" else None
+    return ApertureConfig(shape=shape, radius_mm=radius, softness_mm=softness, file=file,
+                          **polygon)  # fmt: skip
+
+
+def _rays(c: _Check, raw, override):
     key = "rays" if override is None else "rays (--rays)"
-    n = _number(path, key, raw.get("rays", 512) if override is None else override,
-                integer=True)  # fmt: skip
-    if not RAYS_MIN <= n <= RAYS_MAX:
+    n = _number(c, key, raw.get("rays", 512) if override is None else override, integer=True)
+    if n is not None and not RAYS_MIN <= n <= RAYS_MAX:
         grid = 7 * 4 * float(n) ** 2  # origins, directions and weights in float32
-        raise _err(path, key, n, f"expected an integer {RAYS_MIN} <= rays <= {RAYS_MAX} per "
-                                 f"side (RAYS_MIN, RAYS_MAX): {n}^2 = {float(n) ** 2:.3g} rays "
-                                 f"take {_gb(grid)} for the entrance grid alone in float32 "
-                                 f"({_gb(7 * 4 * RAYS_MAX**2)} at the limit)")  # fmt: skip
+        return c.bad(key, n, f"expected an integer {RAYS_MIN} <= rays <= {RAYS_MAX} per side "
+                             f"(RAYS_MIN, RAYS_MAX): {n}^2 = {float(n) ** 2:.3g} rays take "
+                             f"{_gb(grid)} for the entrance grid alone in float32 "
+                             f"({_gb(7 * 4 * RAYS_MAX**2)} at the limit)")  # fmt: skip
     return n
 
 
-def _sensor(path, raw):
-    s = _block(path, raw, "sensor")
-    pixels = _number(path, "sensor.pixels", s.get("pixels", 512), integer=True)
-    if not 1 <= pixels <= SENSOR_PIXELS_MAX:
-        raise _err(path, "sensor.pixels", pixels,
-                   f"expected an integer 1 <= sensor.pixels <= {SENSOR_PIXELS_MAX} "
-                   f"(SENSOR_PIXELS_MAX): a float32 image of {pixels}^2 pixels takes "
-                   f"{_gb(4 * float(pixels) ** 2)}")  # fmt: skip
+def _pixels(c: _Check, s):
+    pixels = _number(c, "sensor.pixels", s.get("pixels", 512), integer=True)
+    if pixels is not None and not 1 <= pixels <= SENSOR_PIXELS_MAX:
+        return c.bad("sensor.pixels", pixels,
+                     f"expected an integer 1 <= sensor.pixels <= {SENSOR_PIXELS_MAX} "
+                     f"(SENSOR_PIXELS_MAX): a float32 image of {pixels}^2 pixels takes "
+                     f"{_gb(4 * float(pixels) ** 2)}")  # fmt: skip
+    return pixels
+
+
+def _pitch(c: _Check, s, pixels):
+    """`sensor.pitch_mm`: a pixel pitch, not with `size_mm`; pitch x pixels within the
+    sensor sizes allowed."""
+    pitch = s.get("pitch_mm")
+    if pitch is None:
+        return None
+    if s.get("size_mm") is not None:
+        c.bad("sensor.pitch_mm", pitch, "not used with sensor.size_mm (give one or the other)")
+    pitch = _within(c, "sensor.pitch_mm", pitch, 0.0, LENGTH_MAX_MM, open_lo=True, unit="mm",
+                    limit="LENGTH_MAX_MM")  # fmt: skip
+    if pitch is not None and pixels is not None and pitch * pixels > LENGTH_MAX_MM:
+        return c.bad("sensor.pitch_mm", pitch,
+                     f"sensor.pixels {pixels} x pitch_mm {pitch:g} = {pitch * pixels:g} mm "
+                     f"exceeds the sensor side {LENGTH_MAX_MM:g} mm (LENGTH_MAX_MM)")  # fmt: skip
+    return pitch
+
+
+def _sensor(c: _Check, raw):
+    s = _block(c, raw, "sensor")
+    if s is None:
+        return None
+    pixels = _pixels(c, s)
     size = s.get("size_mm")
     if size is not None:
-        size = _within(path, "sensor.size_mm", size, 0.0, LENGTH_MAX_MM, open_lo=True,
+        size = _within(c, "sensor.size_mm", size, 0.0, LENGTH_MAX_MM, open_lo=True,
                        unit="mm", limit="LENGTH_MAX_MM")  # fmt: skip
     centre = s.get("centre_mm")
     if centre is not None:
-        centre = _point(path, "sensor.centre_mm", centre, 2, LENGTH_MAX_MM, "LENGTH_MAX_MM")
-    pitch = s.get("pitch_mm")
-    if pitch is not None:
-        if size is not None:
-            raise _err(path, "sensor.pitch_mm", pitch,
-                       "not used with sensor.size_mm (give one or the other)")  # fmt: skip
-        pitch = _within(path, "sensor.pitch_mm", pitch, 0.0, LENGTH_MAX_MM, open_lo=True,
-                        unit="mm", limit="LENGTH_MAX_MM")  # fmt: skip
-        if pitch * pixels > LENGTH_MAX_MM:
-            raise _err(path, "sensor.pitch_mm", pitch,
-                       f"sensor.pixels {pixels} x pitch_mm {pitch:g} = {pitch * pixels:g} mm "
-                       f"exceeds the sensor side {LENGTH_MAX_MM:g} mm (LENGTH_MAX_MM)")  # fmt: skip
-    return SensorConfig(pixels=pixels, size_mm=size, pitch_mm=pitch, centre_mm=centre)
+        centre = _point(c, "sensor.centre_mm", centre, 2, LENGTH_MAX_MM, "LENGTH_MAX_MM")
+    return SensorConfig(pixels=pixels, size_mm=size, pitch_mm=_pitch(c, s, pixels),
+                        centre_mm=centre)  # fmt: skip
 
 
-def _solver(path, raw):
+def _solver(c: _Check, raw):
     if raw.get("solver") is None:
         return None
-    s = _block(path, raw, "solver")
-    from jaxbokeh.solvers import SOLVERS
-
-    method = s.get("method", "false_position")
-    if not isinstance(method, str) or method not in SOLVERS:
-        raise _err(path, "solver.method", method, f"expected one of {', '.join(SOLVERS)}")
-    its = _within(path, "solver.iterations", s.get("iterations", 2), 0,
-                  SOLVER_ITERATIONS_MAX, integer=True, limit="SOLVER_ITERATIONS_MAX")  # fmt: skip
+    s = _block(c, raw, "solver")
+    if s is None:
+        return None
+    method = _choice(c, "solver.method", s.get("method", "false_position"), SOLVERS,
+                     f"expected one of {', '.join(SOLVERS)}")  # fmt: skip
+    its = _within(c, "solver.iterations", s.get("iterations", 2), 0, SOLVER_ITERATIONS_MAX,
+                  integer=True, limit="SOLVER_ITERATIONS_MAX")  # fmt: skip
     return SolverConfig(method=method, iterations=its)
 
 
-def _frft(path, raw, pixels):
+def _frft(c: _Check, raw, pixels):
     if raw.get("frft") is None:
         return None
-    b = _block(path, raw, "frft")
+    b = _block(c, raw, "frft")
+    if b is None:
+        return None
     alpha = b.get("alpha", "auto")
     if alpha != "auto":
-        alpha = _within(path, "frft.alpha", alpha, -2.0, 2.0, open_lo=True, open_hi=True,
+        alpha = _within(c, "frft.alpha", alpha, -2.0, 2.0, open_lo=True, open_hi=True,
                         limit="or 'auto'")  # fmt: skip
-    pad = _within(path, "frft.pad", b.get("pad", 2), 1, FRFT_PAD_MAX, integer=True,
+    pad = _within(c, "frft.pad", b.get("pad", 2), 1, FRFT_PAD_MAX, integer=True,
                   limit="FRFT_PAD_MAX")  # fmt: skip
-    if pixels * pad > FRFT_SIZE_MAX:
-        raise _err(path, "frft.pad", pad,
-                   f"sensor.pixels {pixels} x pad {pad} = {pixels * pad} exceeds the FrFT "
-                   f"array side {FRFT_SIZE_MAX} (FRFT_SIZE_MAX; complex64 "
-                   f"{_gb(8 * float(pixels * pad) ** 2)} per array)")  # fmt: skip
+    if pad is not None and pixels is not None and pixels * pad > FRFT_SIZE_MAX:
+        pad = c.bad("frft.pad", pad,
+                    f"sensor.pixels {pixels} x pad {pad} = {pixels * pad} exceeds the FrFT "
+                    f"array side {FRFT_SIZE_MAX} (FRFT_SIZE_MAX; complex64 "
+                    f"{_gb(8 * float(pixels * pad) ** 2)} per array)")  # fmt: skip
     return FrftConfig(alpha=alpha, pad=pad)
 
 
-def _grinder_param(path, key, value):
-    lo, hi, kind, unit = GRINDER_LIMITS[key]
+def _grinder_param(c: _Check, key, value):
+    """One `grinder.params` value against `PARAM_LIMITS[key]`; lists as tuples."""
     where = f"grinder.params.{key}"
-    kw = dict(integer=kind in ("int", "ints"), open_lo=key in _OPEN_BELOW, unit=unit)
-    if kind in ("floats", "ints"):
-        if kind == "floats" and not isinstance(value, list):
-            return _within(path, where, value, lo, hi, **kw)
+    lim = PARAM_LIMITS[key]
+    if lim.kind == "image":  # read by `load_scene` (`jaxbokeh.io.load_dust_image`)
+        return None if value is None else _resolve(c, where, value)
+    kw = dict(integer=lim.kind in ("int", "ints"), open_lo=lim.open_low, unit=lim.unit)
+    if lim.kind == "ints" or (lim.kind == "floats" and isinstance(value, list)):
         if not isinstance(value, list) or not 1 <= len(value) <= _LIST_MAX:
-            raise _err(path, where, value, f"expected a list of 1 to {_LIST_MAX} numbers")
-        return tuple(_within(path, f"{where}[{i}]", v, lo, hi, **kw) for i, v in enumerate(value))
-    return _within(path, where, value, lo, hi, **kw)
+            return c.bad(where, value, f"expected a list of 1 to {_LIST_MAX} numbers")
+        items = [_within(c, f"{where}[{i}]", v, lim.low, lim.high, **kw)
+                 for i, v in enumerate(value)]  # fmt: skip
+        return None if None in items else tuple(items)
+    return _within(c, where, value, lim.low, lim.high, **kw)
 
 
-def _grinder(path, raw):
+def _grinder_params(c: _Check, params):
+    if params is None:
+        return {}
+    if not isinstance(params, dict):
+        return c.bad("grinder.params", params, "expected a mapping")
+    out = {}
+    for key, value in params.items():
+        if key not in _GRINDER_PARAMS:
+            _unknown(c, "grinder.params.", key, value, _GRINDER_PARAMS,
+                     "jaxbokeh.grinder.GrinderParams")  # fmt: skip
+            continue
+        out[key] = _grinder_param(c, key, value)
+    harmonics = out.get("jitter_harmonics", _GRINDER_DEFAULTS["jitter_harmonics"])
+    spectrum = out.get("jitter_spectrum")
+    weights = spectrum if isinstance(spectrum, tuple) else (spectrum,)
+    if spectrum is not None and harmonics is not None and len(weights) != len(harmonics):
+        c.bad("grinder.params.jitter_spectrum", list(weights),
+              f"expected one weight per jitter harmonic {list(harmonics)}")  # fmt: skip
+    return out
+
+
+def _surfaces(c: _Check, surfaces):
+    if surfaces == "aspheric":
+        return surfaces
+    if not isinstance(surfaces, list) or not 1 <= len(surfaces) <= _LIST_MAX:
+        why = f"expected 'aspheric' or a list of 1 to {_LIST_MAX} surface indices"
+        return c.bad("grinder.surfaces", surfaces, why)
+    items = [_within(c, f"grinder.surfaces[{i}]", v, 0, 10_000, integer=True)
+             for i, v in enumerate(surfaces)]  # fmt: skip
+    return None if None in items else tuple(items)
+
+
+def _grinder(c: _Check, raw):
     if raw.get("grinder") is None:
         return None
-    b = _block(path, raw, "grinder")
-    surfaces = b.get("surfaces", "aspheric")
-    if surfaces != "aspheric":
-        if not isinstance(surfaces, list) or not 1 <= len(surfaces) <= _LIST_MAX:
-            why = f"expected 'aspheric' or a list of 1 to {_LIST_MAX} surface indices"
-            raise _err(path, "grinder.surfaces", surfaces, why)
-        surfaces = tuple(_within(path, f"grinder.surfaces[{i}]", v, 0, 10_000, integer=True)
-                         for i, v in enumerate(surfaces))  # fmt: skip
+    b = _block(c, raw, "grinder")
+    if b is None:
+        return None
     res = b.get("resolution", 1024)
     if res is not None:
-        res = _within(path, "grinder.resolution", res, GRINDER_RESOLUTION_MIN,
+        res = _within(c, "grinder.resolution", res, GRINDER_RESOLUTION_MIN,
                       GRINDER_RESOLUTION_MAX, integer=True,
                       limit="GRINDER_RESOLUTION_MIN, GRINDER_RESOLUTION_MAX; null: "
                       "analytic")  # fmt: skip
-    params = b.get("params")
-    params = {} if params is None else params
-    if not isinstance(params, dict):
-        raise _err(path, "grinder.params", params, "expected a mapping")
-    params = dict(params)
-    for key, value in params.items():
-        if key not in _GRINDER_PARAMS:
-            raise _unknown(path, "grinder.params.", key, value, _GRINDER_PARAMS,
-                           "jaxbokeh.grinder.GrinderParams")  # fmt: skip
-        if key == "dust_image":  # read by `build_grinder` (`jaxbokeh.io.load_dust_image`)
-            if value is not None:
-                params[key] = _resolve(path, "grinder.params.dust_image", value)
-            continue
-        params[key] = _grinder_param(path, key, value)
-    harmonics = params.get("jitter_harmonics", (1, 2, 3, 5))
-    spectrum = params.get("jitter_spectrum")
-    weights = spectrum if isinstance(spectrum, tuple) else (spectrum,)
-    if spectrum is not None and len(weights) != len(harmonics):
-        raise _err(path, "grinder.params.jitter_spectrum", list(weights),
-                   f"expected one weight per jitter harmonic {list(harmonics)}")  # fmt: skip
-    seed = _within(path, "grinder.seed", b.get("seed", 0), 0, 2**32 - 1, integer=True)
-    return GrinderConfig(surfaces=surfaces, resolution=res, seed=seed, params=params)
+    return GrinderConfig(
+        surfaces=_surfaces(c, b.get("surfaces", "aspheric")),
+        resolution=res,
+        seed=_within(c, "grinder.seed", b.get("seed", 0), 0, 2**32 - 1, integer=True),
+        params=_grinder_params(c, b.get("params")),
+    )
 
 
-def _png(path, raw):
-    png = _block(path, raw, "png")
+def _png(c: _Check, raw):
+    png = _block(c, raw, "png")
+    if png is None:
+        return None
     exposure = png.get("exposure")
     if exposure is not None:
-        exposure = _number(path, "png.exposure", exposure, positive=True)
-    percentile = _within(path, "png.percentile", png.get("percentile", 99.9), 0.0, 100.0,
+        exposure = _number(c, "png.exposure", exposure, positive=True)
+    percentile = _within(c, "png.percentile", png.get("percentile", 99.9), 0.0, 100.0,
                          open_lo=True)  # fmt: skip
     return PngConfig(exposure=exposure, percentile=percentile)
 
 
-def _window(path, raw):
+def _window(c: _Check, raw):
     """`entrance_window_mm: [x0, x1, y0, y1]` on the entrance plane (None: probed)."""
     value = raw.get("entrance_window_mm")
     if value is None:
         return None
     key = "entrance_window_mm"
-    if not isinstance(value, list) or len(value) != 4:
-        raise _err(path, key, value, "expected [x0, x1, y0, y1] in mm")
-    w = tuple(_within(path, f"{key}[{i}]", v, -LENGTH_MAX_MM, LENGTH_MAX_MM, unit="mm",
-                      limit="LENGTH_MAX_MM") for i, v in enumerate(value))  # fmt: skip
-    if not (w[0] < w[1] and w[2] < w[3]):
-        raise _err(path, key, value, "expected x0 < x1 and y0 < y1")
+    w = _point(c, key, value, 4, LENGTH_MAX_MM, "LENGTH_MAX_MM", ("x0", "x1", "y0", "y1"))
+    if w is not None and not (w[0] < w[1] and w[2] < w[3]):
+        return c.bad(key, value, "expected x0 < x1 and y0 < y1")
     return w
 
 
-def _read(path: pathlib.Path) -> dict:
+def _read(c: _Check) -> dict:
+    """The top-level mapping; the YAML's own problems and a non-mapping are raised at once
+    (nothing else can be checked), duplicate and unknown keys recorded."""
     try:
-        doc = read_yaml(path)
+        doc = read_yaml(c.path)
     except YamlError as e:
         raise RenderConfigError(str(e)) from None
-    if doc.duplicates:
-        raise RenderConfigError(f"{path}: {doc.duplicates[0]}")
+    c.problems += [f"{c.path}: {d}" for d in doc.duplicates]
     raw = doc.data
     if not isinstance(raw, dict):
-        raise _err(path, "(top level)", raw, "expected a mapping")
-    unknown = sorted(set(raw) - RENDER_KEYS, key=str)
-    if unknown:
-        raise _unknown(path, "", unknown[0], raw[unknown[0]], RENDER_KEYS)
+        c.bad("(top level)", raw, "expected a mapping")
+        raise RenderConfigError(c.problems)
+    for k in sorted(set(raw) - RENDER_KEYS, key=str):
+        _unknown(c, "", k, raw[k], RENDER_KEYS)
     if "lens" not in raw:
-        raise _err(path, "lens", None, "missing: the lens file to render")
+        c.bad("lens", None, "missing: the lens file to render")
     return raw
 
 
 def load_render_config(path: str | pathlib.Path, rays: int | None = None) -> RenderConfig:
-    """Read and check a render config; `rays` (the CLI's --rays) overrides its `rays`."""
-    path = pathlib.Path(path)
-    raw = _read(path)
-    sensor = _sensor(path, raw)
-    return RenderConfig(
-        path=path,
-        name=_name(path, raw),
-        lens=_resolve(path, "lens", raw["lens"]),
+    """Read and check a render config; `rays` (the CLI's --rays) overrides its `rays`.
+    Every problem found is raised at the end in one `RenderConfigError`."""
+    c = _Check(pathlib.Path(path))
+    raw = _read(c)
+    sensor = _sensor(c, raw)
+    cfg = RenderConfig(
+        path=c.path,
+        name=_name(c, raw),
+        lens=_resolve(c, "lens", raw["lens"]) if "lens" in raw else None,
         wavelength_nm=_within(
-            path,
+            c,
             "wavelength_nm",
             raw.get("wavelength_nm", 587.5618),
             WAVELENGTH_MIN_NM,
@@ -652,14 +737,115 @@ def load_render_config(path: str | pathlib.Path, rays: int | None = None) -> Ren
             unit="nm",
             limit="WAVELENGTH_MIN_NM, WAVELENGTH_MAX_NM",
         ),  # fmt: skip
-        focus=_focus(path, raw),
-        light=_light(path, raw),
-        aperture=_aperture(path, raw),
+        focus=_focus(c, raw),
+        light=_light(c, raw),
+        aperture=_aperture(c, raw),
         sensor=sensor,
-        rays=_rays(path, raw, rays),
-        solver=_solver(path, raw),
-        frft=_frft(path, raw, sensor.pixels),
-        grinder=_grinder(path, raw),
-        png=_png(path, raw),
-        window_mm=_window(path, raw),
+        rays=_rays(c, raw, rays),
+        solver=_solver(c, raw),
+        png=_png(c, raw),
+        frft=_frft(c, raw, None if sensor is None else sensor.pixels),
+        grinder=_grinder(c, raw),
+        window_mm=_window(c, raw),
     )
+    if c.problems:
+        raise RenderConfigError(c.problems)
+    return cfg
+
+
+# ---------------------------------------------------------------------------------------
+# writing
+# ---------------------------------------------------------------------------------------
+
+
+def _block_mapping(block, drop_none=()) -> dict:
+    return {f.name: getattr(block, f.name) for f in dataclasses.fields(block)
+            if not (f.name in drop_none and getattr(block, f.name) is None)}  # fmt: skip
+
+
+def config_mapping(cfg: RenderConfig) -> dict:
+    """The plain mapping that `load_render_config` reads back to `cfg` (but `path`): every
+    key written, the defaults too; keys that do not apply (a polygon's blades for a circle,
+    the field of a positioned light) left out; paths absolute, lists for tuples."""
+    out = {
+        "name": cfg.name,
+        "lens": cfg.lens,
+        "wavelength_nm": cfg.wavelength_nm,
+        "focus": _block_mapping(cfg.focus),
+        "light": _block_mapping(cfg.light, _SUB["light"]),
+        "aperture": _block_mapping(cfg.aperture, (*_POLYGON_ONLY, "file")),
+        "sensor": _block_mapping(cfg.sensor),
+        "rays": cfg.rays,
+        "png": _block_mapping(cfg.png),
+    }
+    for key in ("solver", "frft", "grinder"):
+        block = getattr(cfg, key)
+        if block is not None:
+            out[key] = _block_mapping(block)
+    if cfg.window_mm is not None:
+        out["entrance_window_mm"] = cfg.window_mm
+    return _plain(out)
+
+
+def _plain(value, key="(top level)"):
+    """`value` as YAML's plain types: str, int, float, None, lists and str-keyed dicts
+    (tuples, NumPy and JAX scalars and arrays, paths converted); TypeError otherwise."""
+    if value is None or isinstance(value, bool | str):
+        return value
+    if isinstance(value, os.PathLike):
+        return os.fspath(value)
+    if isinstance(value, numbers.Integral):
+        return int(value)
+    if isinstance(value, numbers.Real):
+        return float(value)
+    if isinstance(value, dict):
+        return {str(k): _plain(v, f"{key}.{k}") for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v, f"{key}[{i}]") for i, v in enumerate(value)]
+    if hasattr(value, "tolist"):  # NumPy / JAX arrays
+        return _plain(value.tolist(), key)
+    raise TypeError(f"{key}: {show_value(value)}: not a YAML value of a render config")
+
+
+def _relative(value, directory: pathlib.Path):
+    """An absolute path relative to `directory` where the two share a directory below the
+    root (a config beside its lenses), else as it is (a config in /tmp for a lens in /work)."""
+    if not isinstance(value, str) or not os.path.isabs(value):
+        return value
+    try:
+        common = pathlib.Path(os.path.commonpath([value, directory]))
+    except ValueError:  # another drive
+        return value
+    return value if common == common.parent else os.path.relpath(value, directory)
+
+
+# the top-level keys in RenderConfig's order
+_ORDER = {
+    "entrance_window_mm" if f.name == "window_mm" else f.name: i
+    for i, f in enumerate(dataclasses.fields(RenderConfig))
+}
+
+
+def write_render_config(mapping: dict, path: str | pathlib.Path) -> pathlib.Path:
+    """Write a render config (a mapping as `config_mapping` makes) as YAML at `path`,
+    atomically, after checking that it reads back (`RenderConfigError` otherwise, nothing
+    written). Floats are written as their `repr` (read back to the same float64),
+    infinity as `.inf`; `lens`, `aperture.file` and `grinder.params.dust_image` relative to
+    the file's directory where they share one. Returns the path."""
+    path = check_output_file(path, "render config")
+    data = _plain(mapping)
+    if isinstance(data, dict):  # the schema's order (as config_mapping writes it)
+        data = dict(sorted(data.items(), key=lambda kv: _ORDER.get(kv[0], len(_ORDER))))
+    directory = path.parent.resolve()
+    for keys in _PATH_KEYS:
+        parent = data
+        for k in keys[:-1]:
+            parent = parent.get(k) if isinstance(parent, dict) else None
+        if isinstance(parent, dict) and keys[-1] in parent:
+            parent[keys[-1]] = _relative(parent[keys[-1]], directory)
+    text = yaml.safe_dump(data, sort_keys=False, allow_unicode=True, default_flow_style=None,
+                          width=100)  # fmt: skip
+    with atomic_paths(path) as tmp:  # a problem names `path` (atomic_paths renames it)
+        tmp.write_text(text, encoding="utf-8")
+        load_render_config(tmp)
+    return path
