@@ -808,6 +808,22 @@ def render_cases() -> None:
     mut("rays_float.yaml", "rays", 8.5, ["rays", "8.5"])
     mut("rays_bool.yaml", "rays", True, ["rays"])
     mut("rays_too_few.yaml", "rays", 2, ["rays", "2"])
+    # the keys added for a scene written back (Scene.to_config)
+    mut("window_inverted.yaml", "entrance_window_mm", [1.0, 0.0, -1.0, 1.0],
+        ["entrance_window_mm", "x0 < x1"])  # fmt: skip
+    mut("window_nan.yaml", "entrance_window_mm", [0.0, 1.0, float("nan"), 1.0],
+        ["entrance_window_mm[2]", "nan"])  # fmt: skip
+    mut("window_three.yaml", "entrance_window_mm", [0.0, 1.0, 2.0], ["entrance_window_mm"])
+    mut("pitch_and_size.yaml", "sensor", {"pixels": 16, "size_mm": 1.0, "pitch_mm": 0.01},
+        ["sensor.pitch_mm", "one or the other"])  # fmt: skip
+    mut("pitch_too_big.yaml", "sensor", {"pixels": 16, "pitch_mm": 100.0},
+        ["sensor.pitch_mm", "LENGTH_MAX_MM"])  # fmt: skip
+    # every problem of a config in one error, each naming its key and value
+    many = set_path(set_path(set_path(RENDER, "rays", 2), "sensor.pixels", 0), "focus.method",
+                    "magic")  # fmt: skip
+    cfg("many_problems.yaml", {**many, "colour": "red", "grinder": {"params": {"rings": 0}}},
+        ["rays: 2", "sensor.pixels: 0", "focus.method: 'magic'", "colour: 'red'",
+         "grinder.params.rings: 0"], note="only the first problem was reported")  # fmt: skip
     # names that would write outside --out
     mut("name_dotdot.yaml", "name", "../../escaped", ["name", "../../escaped"],
         note="the name wrote outside --out")  # fmt: skip
