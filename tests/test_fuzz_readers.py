@@ -10,6 +10,7 @@ a derandomized profile (`derandomize=True`), so CI sees the same examples on eve
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 import pathlib
 
@@ -19,7 +20,12 @@ from _time_limit import time_limit
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from jaxbokeh.io import InputError, load_prescription, parse_prescription, parse_zmx, read_zmx
-from jaxbokeh.io._render_config import load_render_config
+from jaxbokeh.io._render_config import (
+    RenderConfig,
+    config_mapping,
+    load_render_config,
+    write_render_config,
+)
 
 CORPUS = pathlib.Path(__file__).resolve().parent / "data" / "bad_inputs"
 SECONDS = 10  # one example: a reader that takes longer on a few kB of input hangs
@@ -301,12 +307,12 @@ RENDER = {
     "grinder": {"surfaces": [1], "resolution": None, "params": {"rings": 80}},
 }
 RENDER_PATHS = [
-    *[(k,) for k in RENDER], ("name",), ("unknown",),
+    *[(k,) for k in RENDER], ("name",), ("unknown",), ("entrance_window_mm",),
     *[("focus", k) for k in ("object_distance_mm", "defocus_mm", "method", "x")],
     *[("light", k) for k in ("field_deg", "distance_mm", "azimuth_deg", "position_mm")],
     *[("aperture", k) for k in ("shape", "blades", "rotation_deg", "blade_curvature",
                                 "radius_mm", "softness_mm", "file")],
-    *[("sensor", k) for k in ("pixels", "size_mm", "centre_mm")],
+    *[("sensor", k) for k in ("pixels", "size_mm", "pitch_mm", "centre_mm")],
     *[("solver", k) for k in ("method", "iterations")],
     *[("png", k) for k in ("exposure", "percentile")],
     *[("frft", k) for k in ("alpha", "pad")],
@@ -320,6 +326,11 @@ RENDER_PATHS = [
 @FUZZ
 @given(mutated(RENDER, RENDER_PATHS))
 def test_load_render_config_mutated(scratch, data):
+    """A mutated config reads or is an InputError; one that reads is written back by
+    `write_render_config(config_mapping(cfg))` and reads back to the same config."""
     path = scratch / "render.yaml"
     path.write_text(yaml.safe_dump(data, allow_unicode=True), encoding="utf-8")
-    only_input_errors(load_render_config, path)
+    cfg = only_input_errors(load_render_config, path)
+    if isinstance(cfg, RenderConfig):
+        again = write_render_config(config_mapping(cfg), scratch / "again.yaml")
+        assert dataclasses.replace(load_render_config(again), path=cfg.path) == cfg
