@@ -156,8 +156,7 @@ def check_cli_case(case: dict, tmp_root: pathlib.Path) -> tuple[list[str], str]:
 
 
 def _load(case: dict):
-    from jaxbokeh.io import load_prescription, load_rays, parse_zmx, read_zmx
-    from jaxbokeh.io._render_config import load_render_config
+    from jaxbokeh.io import load_prescription, load_rays, load_render_config, parse_zmx, read_zmx
 
     kind, arg = case["loader"], case["loader_arg"]
     if kind == "prescription":
@@ -250,7 +249,7 @@ def test_readme_solver_block(tmp_path, capsys):
     """`solver: {method: false_position, iterations: 2}` in a render config, as the README
     documents it, renders (it crashed with `make_solver() got an unexpected keyword`)."""
     config = CORPUS / "good" / "render_solver.yaml"
-    from jaxbokeh.io._render_config import SolverConfig, load_render_config
+    from jaxbokeh.io import SolverConfig, load_render_config
 
     assert load_render_config(config).solver == SolverConfig(method="false_position", iterations=2)
     with time_limit(300):

@@ -1,6 +1,8 @@
 """Render configs: every value is checked against its range before anything is built (each
-error is one line, `file: key: value: why`, with the limit and the shortened value), the
-YAML is read with the bounded reader, and the documented `solver:` block renders."""
+problem one line, `file: key: value: why`, with the limit and the shortened value, and every
+problem of a file in one error), the YAML is read with the bounded reader, the grinder's keys
+are GrinderParams' keywords, `config_mapping` + `write_render_config` read back to the same
+config, and the documented `solver:` block renders."""
 
 from __future__ import annotations
 
