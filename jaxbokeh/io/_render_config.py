@@ -261,9 +261,8 @@ _BLOCKS = {
 # the keys of each block: its dataclass's fields
 _SUB = {k: {f.name for f in dataclasses.fields(c)} for k, c in _BLOCKS.items()}
 # the top-level keys: RenderConfig's fields (window_mm written entrance_window_mm)
-RENDER_KEYS = {f.name for f in dataclasses.fields(RenderConfig)} - {"path", "window_mm"} | {
-    "entrance_window_mm"
-}
+_FIELDS = {f.name for f in dataclasses.fields(RenderConfig)}
+RENDER_KEYS = (_FIELDS - {"path", "window_mm"}) | {"entrance_window_mm"}
 # grinder.params: GrinderParams' keywords (seed and key are not params: `grinder.seed`)
 _GRINDER_DEFAULTS = {
     k: p.default
