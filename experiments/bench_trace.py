@@ -21,69 +21,25 @@ Newton steps, which dominates its time on aspheric lenses. An `optiland-valid` r
 therefore also times Optiland on only the rays that survive, and `vs_optiland_valid` is
 jaxbokeh's rate over that row's rate (rays x surfaces per second, both).
 
-    python experiments/bench_trace.py [--config configs/bench_trace.yaml] [--quick] [--out DIR]
+    python experiments/bench_trace.py [configs/experiments/bench_trace.yaml] [--out DIR]
 
-Writes `out_json` / `out_md` from the config (with --quick: only when --out is given).
+Writes bench_trace.json and bench_trace.md into `out_dir` (or DIR);
+`configs/experiments/smoke/bench_trace.yaml` is a seconds-long smoke run.
 """
 
 from __future__ import annotations
 
-import argparse
-import datetime
 import functools
 import importlib.metadata
-import json
 import os
-import pathlib
-import platform
-import statistics
-import sys
-import time
 
-import yaml
+import common
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
-LENS_DIR = ROOT / "configs" / "lenses"
-DEFAULT_CONFIG = ROOT / "configs" / "bench_trace.yaml"
 DEFAULTS = dict(
     lenses="all", field_deg=10.0, field_overrides={}, sizes=[512, 1024], dtypes=["float32"],
     sizes_float64=None, modes=["forward", "value_and_grad"], repeats=5, cpu_devices=0,
-    optiland=True, optiland_sizes=[512], optiland_repeats=3, optiland_tol=1e-9,
-    out_json="figures/bench_trace.json", out_md="figures/bench_trace.md",
+    optiland=True, optiland_sizes=[512], optiland_repeats=3, optiland_tol=1e-9, x64=False,
 )  # fmt: skip
-QUICK = dict(
-    lenses=["dgauss50_US2673491_tronnier_spherical", "sony_fe55_f1.8_za_US20150092100_ex1"],
-    sizes=[64], sizes_float64=[64], repeats=2, optiland_sizes=[64], optiland_repeats=1,
-)  # fmt: skip
-
-
-def load_config(path=DEFAULT_CONFIG, quick=False) -> dict:
-    cfg = dict(DEFAULTS)
-    cfg.update(yaml.safe_load(pathlib.Path(path).read_text()) or {})
-    unknown = set(cfg) - set(DEFAULTS)
-    if unknown:
-        raise ValueError(f"{path}: unknown keys {sorted(unknown)}")
-    if quick:
-        cfg.update(QUICK)
-    return cfg
-
-
-def _lens_names(cfg):
-    if cfg["lenses"] == "all":
-        return sorted(p.stem for p in LENS_DIR.glob("*.yaml"))
-    return list(cfg["lenses"])
-
-
-def _timed(fn, repeats):
-    """(first call, [later calls]) wall times in s, waiting for every output; last output."""
-    import jax
-
-    times = []
-    for _ in range(repeats + 1):
-        t0 = time.perf_counter()
-        out = jax.block_until_ready(fn())
-        times.append(time.perf_counter() - t0)
-    return times[0], times[1:], out
 
 
 def _loss(lens, rays):
@@ -101,23 +57,22 @@ def _optiland_peer():
         import optiland  # noqa: F401
     except ImportError:
         return None, None
-    sys.path.insert(0, str(ROOT / "tests"))
-    from optiland_peer import optiland_lens, optiland_trace
+    from jaxbokeh.study.optiland_peer import optiland_lens, optiland_trace
 
     return importlib.metadata.version("optiland"), (optiland_lens, optiland_trace)
 
 
-def _row(name, nsurf, nrays, engine, dtype, mode, first, runs, valid):
-    med = statistics.median(runs)
+def _row(name, nsurf, nrays, engine, dtype, mode, tm, valid):
+    med = tm.median_s
     return dict(
         lens=name, surfaces=nsurf, rays=nrays, engine=engine, dtype=dtype, mode=mode,
-        first_call_s=first, compile_s=max(first - med, 0.0), median_s=med, runs_s=runs,
-        rays_surfaces_per_s=nrays * nsurf / med, valid_fraction=valid,
+        first_call_s=tm.first_s, compile_s=tm.compile_s, median_s=med, runs_s=list(tm.runs_s),
+        rays_surfaces_per_s=nrays * nsurf / med, valid_fraction=valid, load_avg=tm.load_end,
     )  # fmt: skip
 
 
-def run_benchmark(cfg: dict, log=print) -> dict:
-    """Run the benchmark described by `cfg` (see `DEFAULTS`); returns meta and rows."""
+def run_benchmark(run, log=common.log) -> dict:
+    """Run the benchmark described by the run's config (see `DEFAULTS`): meta and rows."""
     import equinox as eqx
     import jax
     import jax.numpy as jnp
@@ -126,6 +81,8 @@ def run_benchmark(cfg: dict, log=print) -> dict:
     import jaxbokeh as jb
     from jaxbokeh.trace import DEFAULT_SOLVER
 
+    cfg = run.config
+
     x64 = bool(jax.config.jax_enable_x64)
     load_start = list(os.getloadavg())  # other work on the host skews the timings
     if "float64" in cfg["dtypes"] and not x64:
@@ -133,8 +90,8 @@ def run_benchmark(cfg: dict, log=print) -> dict:
     opt_version, peer = _optiland_peer() if cfg["optiland"] else (None, None)
     value_and_grad = eqx.filter_jit(eqx.filter_value_and_grad(_loss))
     rows = []
-    for name in _lens_names(cfg):
-        path = LENS_DIR / f"{name}.yaml"
+    for name in common.lens_names(cfg["lenses"]):
+        path = common.lens_file(name)
         prescription = jb.load_prescription(path)
         nsurf = len(prescription.surfaces)
         field = float(cfg["field_overrides"].get(name, cfg["field_deg"]))
@@ -150,10 +107,10 @@ def run_benchmark(cfg: dict, log=print) -> dict:
                     if mode not in ("forward", "value_and_grad"):
                         raise ValueError(f"unknown mode {mode!r}")
                     fn = jb.trace if mode == "forward" else value_and_grad
-                    first, runs, out = _timed(functools.partial(fn, lens, rays), cfg["repeats"])
+                    tm, out = common.timed(functools.partial(fn, lens, rays), cfg["repeats"])
                     if mode == "forward":  # the first call compiled it: nothing traced before
                         valid = float(jnp.mean(out.status == 0))
-                    new.append(_row(name, nsurf, n * n, "jaxbokeh", dtype, mode, first, runs, None))
+                    new.append(_row(name, nsurf, n * n, "jaxbokeh", dtype, mode, tm, None))
                 if valid is None:
                     valid = float(jnp.mean(jb.trace(lens, rays).status == 0))
                 for r in new:
@@ -170,18 +127,18 @@ def run_benchmark(cfg: dict, log=print) -> dict:
             o = np.asarray(rays.origins, np.float64)
             d = np.asarray(rays.directions, np.float64)
             fn = functools.partial(optiland_trace, prescription, o, d, op, record=False)
-            first, runs, (_, _, ok) = _timed(fn, cfg["optiland_repeats"])
+            tm, (_, _, ok) = common.timed(fn, cfg["optiland_repeats"], sync=lambda x: x)
             valid = float(np.mean(ok))
-            row = _row(name, nsurf, n * n, "optiland", "float64", "forward", first, runs, valid)
+            row = _row(name, nsurf, n * n, "optiland", "float64", "forward", tm, valid)
             rows.append(row)
             log(_line(rows[-1]))
             # the same minus the rays it lost (see the module docstring)
             if not ok.any():
                 continue
             fn = functools.partial(optiland_trace, prescription, o[ok], d[ok], op, record=False)
-            first, runs, _ = _timed(fn, cfg["optiland_repeats"])
+            tm, _ = common.timed(fn, cfg["optiland_repeats"], sync=lambda x: x)
             rows.append(_row(name, nsurf, int(ok.sum()), "optiland-valid", "float64", "forward",
-                             first, runs, 1.0))  # fmt: skip
+                             tm, 1.0))  # fmt: skip
             log(_line(rows[-1]))
     for r in rows:  # forward, same lens and grid: Optiland's time / jaxbokeh's
         if r["engine"] != "jaxbokeh" or r["mode"] != "forward":
@@ -192,15 +149,8 @@ def run_benchmark(cfg: dict, log=print) -> dict:
             r["vs_optiland"] = full[0]["median_s"] / r["median_s"]
             i = same.index(full[0])  # its surviving-rays row follows it: ratio of rates
             r["vs_optiland_valid"] = r["rays_surfaces_per_s"] / same[i + 1]["rays_surfaces_per_s"]
-    meta = dict(
-        date_utc=datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-        jax=jax.__version__, jaxbokeh=jb.__version__, numpy=np.__version__,
-        optiland=opt_version, python=platform.python_version(), machine=platform.machine(),
-        cpu_count=os.cpu_count(), devices=[str(x) for x in jax.devices()], x64=x64,
-        platform=jax.devices()[0].platform, xla_flags=os.environ.get("XLA_FLAGS", ""),
-        solver=repr(DEFAULT_SOLVER), load_avg_start=load_start,
-        load_avg_end=list(os.getloadavg()),
-    )  # fmt: skip
+    meta = run.metadata(optiland=opt_version, solver=repr(DEFAULT_SOLVER),
+                        load_avg_start=load_start, load_avg_end=list(os.getloadavg()))  # fmt: skip
     return dict(meta=meta, config=cfg, rows=rows)
 
 
@@ -242,37 +192,18 @@ def markdown(result: dict) -> str:
     return head + "\n".join(body) + "\n"
 
 
-def write_outputs(result: dict, json_path, md_path) -> None:
-    for path, text in ((json_path, json.dumps(result, indent=1)), (md_path, markdown(result))):
-        path = pathlib.Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(text)
-
-
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--config", default=str(DEFAULT_CONFIG))
-    ap.add_argument("--quick", action="store_true", help="2 lenses, 64^2 rays: a smoke test")
-    ap.add_argument("--out", help="directory for the JSON/MD (default: the config's paths)")
-    args = ap.parse_args(argv)
-    cfg = load_config(args.config, args.quick)
-    import jaxbokeh as jb
-
-    devices = jb.use_cpu_cores(cfg["cpu_devices"] or None) if cfg["cpu_devices"] != 1 else 1
+    run = common.start("bench_trace", DEFAULTS, argv, __doc__)
     import jax
 
-    if "float64" in cfg["dtypes"] or cfg["optiland"]:
-        jax.config.update("jax_enable_x64", True)
-    print(f"{devices} host device(s); lens, S, rays, engine, dtype, mode, compile s, median s, "
-          "M ray-surf/s, valid, vs Optiland, vs surviving")  # fmt: skip
-    result = run_benchmark(cfg)
-    print(markdown(result))
-    if args.out or not args.quick:
-        out = pathlib.Path(args.out) if args.out else None
-        js = out / "bench_trace.json" if out else ROOT / cfg["out_json"]
-        md = out / "bench_trace.md" if out else ROOT / cfg["out_md"]
-        write_outputs(result, js, md)
-        print(f"wrote {js} and {md}")
+    common.log(f"{len(jax.devices())} host device(s); lens, S, rays, engine, dtype, mode, "
+               "compile s, median s, M ray-surf/s, valid, vs Optiland, vs surviving")  # fmt: skip
+    result = run_benchmark(run)
+    md = markdown(result)
+    common.log(md)
+    js = run.write_json("bench_trace.json", result)
+    run.write_markdown("bench_trace.md", md)
+    common.log(f"wrote {js} and bench_trace.md")
     return 0
 
 

@@ -3,11 +3,11 @@
 For every shipped lens with an aspheric surface, collimated grid x grid beams over `fill`
 x the entrance pupil at fractions of the lens's usable field (the last angle at which half
 of a 21-ray meridional fan passes, the rule of `jaxbokeh.io._plot.default_fields`, here
-applied with the float64 reference tracer) go through `tests/reference_tracer.py`; the rays
+applied with the float64 reference tracer) go through `jaxbokeh.study.reference_tracer`; the rays
 arriving at each aspheric surface (local frame: previous hit minus the vertex, direction
 after the previous surface) whose hit lies inside the clear aperture are the test set.
 
-* Solve in isolation: `jaxbokeh.trace._intersect.asphere_hit(o, d, surf, solver, tol)`,
+* Solve in isolation: `jaxbokeh.trace.asphere_hit(o, d, surf, solver, tol)`,
   jitted, on those rays cast to the dtype (tol 1e-4 mm float32, 1e-9 mm float64, as the
   tracer), for every solver in `jaxbokeh.solvers.SOLVERS` with 1..8 iterations plus false
   position with plane-slab proxies (`rebuild_proxies(lens, "plane")`). Time: median of
@@ -25,390 +25,41 @@ after the previous surface) whose hit lies inside the clear aperture are the tes
   1e-6 mm + 1 ulp of the hit's largest coordinate (README "Accuracy").
 * Context: the whole-lens `jaxbokeh.trace` with the default solver, per ray-surface.
 
-    python experiments/solver_pareto.py [--config configs/solver_pareto.yaml] [--out DIR]
+The numerics are `jaxbokeh.study` (`pareto_cases`, `pareto_compile`, `pareto_evaluate`, ...);
+this script times them, writes and draws.
 
-Writes figures/solver_pareto.{json,md,png} and figures/solver_iterations_hist.png (paths
-from the config; with --out, into DIR). Single host device (no `use_cpu_cores`).
+    python experiments/solver_pareto.py [configs/experiments/solver_pareto.yaml] [--out DIR]
+
+Writes solver_pareto.{json,md,png} and solver_iterations_hist.png into `out_dir` (or DIR).
+Single host device (no `use_cpu_cores`).
 """
 
 from __future__ import annotations
 
-import argparse
-import concurrent.futures
-import datetime
-import importlib.metadata
-import json
+import dataclasses
 import math
-import os
-import pathlib
-import platform
 import statistics
-import sys
 import time
 
+import common
 import numpy as np
-import yaml
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
-LENS_DIR = ROOT / "configs" / "lenses"
-DEFAULT_CONFIG = ROOT / "configs" / "solver_pareto.yaml"
 DEFAULTS = dict(
     lenses="aspheric", grid=64, fill=1.05, field_fractions=[0.0, 0.33, 0.67, 1.0],
     dtypes=["float32", "float64"], methods={"false_position": ["false_position", "sphere"]},
     iterations=[1, 2, 3, 4, 5, 6, 7, 8], repeats=7, trace_repeats=7, reference_bisections=60,
-    reference_newton=4, floor_mm=1e-6, tight_float64_mm=1e-12, compile_threads=2,
-    out_json="figures/solver_pareto.json", out_md="figures/solver_pareto.md",
-    out_png="figures/solver_pareto.png", out_hist_png="figures/solver_iterations_hist.png",
+    reference_newton=4, floor_mm=1e-6, tight_float64_mm=1e-12, compile_threads=2, x64=True,
 )  # fmt: skip
-TOLERANCE = {"float32": 1e-4, "float64": 1e-9}  # the tracer's defaults (mm)
-KEYS = ("curvature", "conic", "even", "odd", "proxy_curvature", "proxy_lo", "proxy_hi")
+OUTPUTS = ("solver_pareto.json", "solver_pareto.md", "solver_pareto.png",
+           "solver_iterations_hist.png")  # fmt: skip
 
 
-def load_config(path=DEFAULT_CONFIG) -> dict:
-    cfg = dict(DEFAULTS)
-    cfg.update(yaml.safe_load(pathlib.Path(path).read_text()) or {})
-    unknown = set(cfg) - set(DEFAULTS)
-    if unknown:
-        raise ValueError(f"{path}: unknown keys {sorted(unknown)}")
-    return cfg
+def setup_of(cfg):
+    from jaxbokeh.study import ParetoSetup
 
-
-def _reference_tracer():
-    sys.path.insert(0, str(ROOT / "tests"))
-    import reference_tracer
-
-    return reference_tracer
-
-
-def _lens_paths(cfg):
-    import jaxbokeh as jb
-
-    if cfg["lenses"] == "aspheric":
-        paths = sorted(LENS_DIR.glob("*.yaml"))
-        return [p for p in paths if any(s.is_aspheric for s in jb.load_prescription(p).surfaces)]
-    return [LENS_DIR / f"{name}.yaml" for name in cfg["lenses"]]
-
-
-# ---- rays ------------------------------------------------------------------------------
-
-
-def usable_field(presc, lens64, ref) -> float:
-    """Last field angle (deg, 0..60) before the first that loses over half of a 21-ray fan."""
-    import jaxbokeh as jb
-
-    px = jb.paraxial(lens64)
-    epd, z_ep = float(px.epd), float(px.entrance_pupil_z)
-    s0 = presc.surfaces[0]
-    r = np.linspace(0.0, s0.semi_diameter, 65)
-    z0 = min(z_ep, float(np.nanmin(ref.sag_slope(s0, r * r)[0]))) - 0.15 * float(lens64.image_z)
-    angles = np.arange(0.0, 61.0)
-    th = np.deg2rad(np.repeat(angles, 21))
-    y_ep = np.tile(np.linspace(-1.0, 1.0, 21), len(angles)) * 0.5 * 0.98 * epd
-    d = np.stack([np.zeros_like(th), np.sin(th), np.cos(th)], 1)
-    back = (z0 - z_ep) / d[:, 2]
-    o = np.stack([np.zeros_like(th), y_ep + back * d[:, 1], np.full_like(th, z0)], 1)
-    passed = ref.trace_reference(presc, o, d).valid.reshape(len(angles), 21).mean(1)
-    lost = np.nonzero(passed < 0.5)[0]
-    return float(angles[max(lost[0] - 1, 1)] if lost.size else angles[-1])
-
-
-def arriving_rays(presc, lens64, fields, cfg, ref):
-    """Per aspheric surface i: local origins, directions and field index of arriving rays."""
-    import jax.numpy as jnp
-
-    import jaxbokeh as jb
-
-    per = {i: ([], [], []) for i, s in enumerate(presc.surfaces) if s.is_aspheric}
-    for f_idx, field in enumerate(fields):
-        rays = jb.collimated_grid(lens64, cfg["grid"], field, fill=cfg["fill"], dtype=jnp.float64)
-        tr = ref.trace_reference(presc, np.asarray(rays.origins), np.asarray(rays.directions))
-        for i, (os_, ds, fs) in per.items():
-            sel = tr.reached[i]
-            os_.append(tr.origins_in[i][sel] - [0.0, 0.0, tr.vertices[i]])
-            ds.append(tr.directions_in[i][sel])
-            fs.append(np.full(int(sel.sum()), f_idx))
-    return {i: tuple(np.concatenate(a) for a in v) for i, v in per.items()}
-
-
-# ---- reference roots -------------------------------------------------------------------
-
-
-def _surface(lens, i, ne, no):
-    import jax.numpy as jnp
-
-    vals = [getattr(lens, k)[i] for k in KEYS]
-    vals[2] = jnp.pad(vals[2], (0, ne - vals[2].shape[0]))
-    vals[3] = jnp.pad(vals[3], (0, no - vals[3].shape[0]))
-    return tuple(vals)
-
-
-class _LoopBisection:
-    """`jaxbokeh.Bisection`'s steps in a `fori_loop` (60 unrolled steps take ~25 s to
-    compile); the solver interface that `asphere_hit` uses (`solve`, `needs_bracket`)."""
-
-    needs_bracket = True
-
-    def __init__(self, iterations: int):
-        self.iterations = iterations
-
-    def solve(self, fn, a, b, fa, fb, *, dfn=None, s_vertex=None):
-        import jax
-        import jax.numpy as jnp
-
-        def body(_, state):
-            a, b, fa, fb = state
-            c = 0.5 * (a + b)
-            fc = fn(c)
-            left = fc * fa > 0
-            a, fa = jnp.where(left, c, a), jnp.where(left, fc, fa)
-            return a, jnp.where(left, b, c), fa, jnp.where(left, fb, fc)
-
-        a, b, fa, fb = jax.lax.fori_loop(0, self.iterations, body, (a, b, fa, fb))
-        den = jnp.where(fb != fa, fb - fa, 1)
-        return jnp.where(fb != fa, a - fa * (b - a) / den, 0.5 * (a + b))
-
-
-def _reference_fn(cfg):
-    import jax
-    import jax.numpy as jnp
-
-    from jaxbokeh.surfaces._sag import sag_and_slope
-    from jaxbokeh.trace._intersect import asphere_hit
-
-    solver = _LoopBisection(cfg["reference_bisections"])
-
-    def fn(o, d, surf):
-        t, _, code = asphere_hit(o, d, surf, solver, 1e-9)
-        c, k, even, odd = surf[:4]
-        step = jnp.zeros_like(t)
-        for _ in range(cfg["reference_newton"]):
-            x, y = o[0] + t * d[0], o[1] + t * d[1]
-            z, g = sag_and_slope(x * x + y * y, c, k, even, odd)
-            f, df = o[2] + t * d[2] - z, d[2] - g * (x * d[0] + y * d[1])
-            ok = df != 0
-            step = jnp.where(ok, f / jnp.where(ok, df, 1), 0)
-            t = t - step
-        return t, code, jnp.abs(step) * jnp.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
-
-    return jax.jit(fn)
-
-
-def _cols(a, n_pad):
-    import jax.numpy as jnp
-
-    idx = np.arange(n_pad) % len(a)
-    return tuple(jnp.asarray(np.ascontiguousarray(a[idx, j])) for j in range(3))
-
-
-def reference_roots(o, d, spec, surf64, ref_fn, n_pad, ref):
-    """Polished float64 hits (n, 3), parameter t, validity, and the reference-tracer check."""
-    n = len(o)
-    t, code, last = (np.asarray(a)[:n] for a in ref_fn(_cols(o, n_pad), _cols(d, n_pad), surf64))
-    p = o + t[:, None] * d
-    inside = np.hypot(p[:, 0], p[:, 1]) <= spec.semi_diameter
-    valid = (code == 0) & inside & np.isfinite(t)
-    t_newton, conv = ref.intersect(spec, o, d)
-    both = valid & conv
-    check = float(np.max(np.abs(t - t_newton)[both] * np.linalg.norm(d[both], axis=1), initial=0))
-    polished = valid & (last <= 1e-13)
-    return (
-        p,
-        t,
-        valid,
-        dict(
-            max_vs_reference_tracer_mm=check,
-            reference_tracer_not_converged=int(np.sum(valid & ~conv)),
-            not_polished_1e13=int(np.sum(valid & ~polished)),
-        ),
-    )
-
-
-# ---- cases -----------------------------------------------------------------------------
-
-
-def build_cases(cfg, log):
-    """Per lens and aspheric surface: rays, surfaces per proxy kind and references per dtype."""
-    import jax.numpy as jnp
-
-    import jaxbokeh as jb
-
-    ref = _reference_tracer()
-    paths = _lens_paths(cfg)
-    lenses = {p.stem: jb.load_lens(p, jnp.float64) for p in paths}
-    ne = max(x.even.shape[1] for x in lenses.values())
-    no = max(x.odd.shape[1] for x in lenses.values())
-    raw, fields = [], {}
-    for path in paths:
-        presc, lens64 = jb.load_prescription(path), lenses[path.stem]
-        full = usable_field(presc, lens64, ref)
-        fields[path.stem] = [round(f * full, 1) for f in cfg["field_fractions"]]
-        log(f"{path.stem}: usable field {full:g} deg, fields {fields[path.stem]}")
-        arr = arriving_rays(presc, lens64, fields[path.stem], cfg, ref)
-        plane = jb.rebuild_proxies(lens64, "plane")
-        for i, (o, d, f) in arr.items():
-            raw.append((path.stem, i, presc.surfaces[i], lens64, plane, o, d, f))
-    n_pad = max(len(r[5]) for r in raw)
-    n_pad = -(-n_pad // 256) * 256
-    ref_fn = _reference_fn(cfg)
-    cases = []
-    for name, i, spec, lens64, plane, o, d, f in raw:
-        surf64 = _surface(lens64, i, ne, no)
-        _, _, valid64, _ = reference_roots(o, d, spec, surf64, ref_fn, n_pad, ref)
-        case = dict(lens=name, surface=i, spec=spec, arriving=len(o), by_dtype={})
-        for dt in cfg["dtypes"]:
-            o_dt, d_dt = o.astype(dt), d.astype(dt)
-            o_up, d_up = o_dt.astype(np.float64), d_dt.astype(np.float64)
-            p_ref, _, valid, check = reference_roots(o_up, d_up, spec, surf64, ref_fn, n_pad, ref)
-            sel = valid & valid64
-            o_dt, d_dt = o_dt[sel], d_dt[sel]
-            surfs = {
-                kind: tuple(jnp.asarray(v, dt) for v in _surface(src, i, ne, no))
-                for kind, src in (("sphere", lens64), ("plane", plane))
-            }
-            case["by_dtype"][dt] = dict(
-                o=o_dt,
-                d=d_dt,
-                p_ref=p_ref[sel],
-                field=f[sel],
-                n=int(sel.sum()),
-                check=check,
-                oj=_cols(o_dt, n_pad),
-                dj=_cols(d_dt, n_pad),
-                surf=surfs,
-                r_over_sd=np.hypot(p_ref[sel, 0], p_ref[sel, 1]) / spec.semi_diameter,
-            )
-        log(f"  surface {i}: {len(o)} rays arrive, {int(valid64.sum())} hit inside the aperture")
-        cases.append(case)
-    return cases, fields, n_pad
-
-
-# ---- solving, errors, timing -------------------------------------------------------------
-
-
-def _method_list(cfg):
-    return [
-        (dt, label, k)
-        for dt in cfg["dtypes"]
-        for label in cfg["methods"]
-        for k in cfg["iterations"]
-    ]
-
-
-def compile_all(cfg, cases, log):
-    import jax
-
-    import jaxbokeh as jb
-    from jaxbokeh.trace._intersect import asphere_hit
-
-    def one(key):
-        dt, label, k = key
-        name, kind = cfg["methods"][label]
-        solver, tol = jb.make_solver(name, k), TOLERANCE[dt]
-        fn = jax.jit(lambda o, d, surf: asphere_hit(o, d, surf, solver, tol))
-        c = next(c["by_dtype"][dt] for c in cases)
-        return fn.lower(c["oj"], c["dj"], c["surf"][kind]).compile()
-
-    keys = _method_list(cfg)
-    t0 = time.perf_counter()
-    with concurrent.futures.ThreadPoolExecutor(cfg["compile_threads"]) as pool:
-        compiled = dict(zip(keys, pool.map(one, keys), strict=True))
-    log(f"compiled {len(keys)} solver variants in {time.perf_counter() - t0:.1f} s")
-    return compiled
-
-
-def _ulp32(x):
-    return np.spacing(np.abs(x).astype(np.float32)).astype(np.float64)
-
-
-def ray_errors(c, t, code, spec, ref):
-    """Per-ray |dz|, along-ray distance, sag residual (mm), status and the float32 ulp."""
-    o, d = c["o"], c["d"]
-    n = c["n"]
-    t, code = np.asarray(t)[:n], np.asarray(code)[:n]
-    p = (o + t[:, None] * d).astype(np.float64)  # in the dtype's arithmetic, as the tracer
-    err = p - c["p_ref"]
-    d64 = d.astype(np.float64)
-    along = np.abs(np.sum(err * d64, 1)) / np.linalg.norm(d64, axis=1)
-    with np.errstate(invalid="ignore", over="ignore"):
-        z, _ = ref.sag_slope(spec, p[:, 0] ** 2 + p[:, 1] ** 2)
-        sag_res = np.abs(p[:, 2] - z)
-    fix = lambda a: np.where(np.isfinite(a), a, np.inf)  # noqa: E731
-    ulp = _ulp32(np.abs(c["p_ref"]).max(1))
-    return dict(dz=fix(np.abs(err[:, 2])), along=fix(along), sag=fix(sag_res), code=code, ulp=ulp)
-
-
-def _stat(a):
-    if a.size == 0:
-        return dict(max=None, p99=None, median=None)
-    return dict(max=float(a.max()), p99=float(np.quantile(a, 0.99)), median=float(np.median(a)))
-
-
-def _summary(e, floor, dt):
-    """Counts and error statistics of one set of rays (arrays from `ray_errors`)."""
-    ok = e["code"] == 0
-    both = np.maximum(e["dz"], e["along"])
-    target = floor + (e["ulp"] if dt == "float32" else 0.0)
-    return dict(
-        rays=int(ok.size),
-        ok=int(ok.sum()),
-        not_converged=int(np.sum(e["code"] == 5)),
-        not_bracketed=int(np.sum(e["code"] == 4)),
-        dz_ok=_stat(e["dz"][ok]),
-        along_ok=_stat(e["along"][ok]),
-        sag_ok=_stat(e["sag"][ok]),
-        dz_not_ok_max=float(e["dz"][~ok].max()) if (~ok).any() else None,
-        dz_all_max=float(e["dz"].max()) if ok.size else None,
-        along_all_max=float(e["along"].max()) if ok.size else None,
-        within_dz=int(np.sum(e["dz"] <= floor)),
-        within_along=int(np.sum(e["along"] <= floor)),
-        within_both=int(np.sum(both <= floor)),
-        within_floor=int(np.sum(both <= target)),
-    )
-
-
-def evaluate(cfg, cases, compiled, log):
-    """One call per method and surface: error summaries, per-ray 'at the floor' flags."""
-    ref = _reference_tracer()
-    rows, flags, worst = [], {}, {}
-    for key, fn in compiled.items():
-        dt, label, k = key
-        kind = cfg["methods"][label][1]
-        per = []
-        for case in cases:
-            c = case["by_dtype"][dt]
-            t, _, code = fn(c["oj"], c["dj"], c["surf"][kind])
-            e = ray_errors(c, t, code, case["spec"], ref)
-            per.append(e)
-            s = _summary(e, cfg["floor_mm"], dt)
-            rows.append(
-                dict(
-                    scope="surface",
-                    lens=case["lens"],
-                    surface=case["surface"],
-                    dtype=dt,
-                    method=label,
-                    iterations=k,
-                    **s,
-                )
-            )
-        cat = {f: np.concatenate([e[f] for e in per]) for f in per[0]}
-        rows.append(
-            dict(
-                scope="all",
-                dtype=dt,
-                method=label,
-                iterations=k,
-                **_summary(cat, cfg["floor_mm"], dt),
-            )
-        )
-        both = np.maximum(cat["dz"], cat["along"])
-        target = cfg["floor_mm"] + (cat["ulp"] if dt == "float32" else 0.0)
-        flags[key] = both <= target
-        if dt == "float64":
-            flags[key + ("tight",)] = both <= cfg["tight_float64_mm"]
-        worst[key] = both
-    log(f"evaluated {len(compiled)} variants on {len(cases)} surfaces")
-    return rows, flags, worst
+    fields = {f.name: cfg[f.name] for f in dataclasses.fields(ParetoSetup)}
+    fields["methods"] = {k: tuple(v) for k, v in fields["methods"].items()}
+    return ParetoSetup(**{k: tuple(v) if isinstance(v, list) else v for k, v in fields.items()})
 
 
 def time_all(cfg, cases, compiled, log):
@@ -440,7 +91,7 @@ def time_trace(cfg, fields, log):
         return rows
     for name, fl in fields.items():
         for dt in cfg["dtypes"]:
-            lens = jb.load_lens(LENS_DIR / f"{name}.yaml", jnp.dtype(dt))
+            lens = jb.load_lens(common.lens_file(name), jnp.dtype(dt))
             grids = [jb.collimated_grid(lens, cfg["grid"], f, fill=cfg["fill"]) for f in fl]
             rays = jb.Rays(
                 jnp.concatenate([g.origins for g in grids]),
@@ -477,42 +128,20 @@ def time_trace(cfg, fields, log):
 # ---- the study ---------------------------------------------------------------------------
 
 
-def _meta(cfg, n_pad):
-    import jax
+def run_study(run, log=common.log) -> dict:
+    import jaxbokeh as jb
+    import jaxbokeh.study as st
 
-    cpu = platform.processor()
-    try:
-        for line in pathlib.Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return dict(
-        date_utc=datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-        jax=jax.__version__,
-        jaxlib=importlib.metadata.version("jaxlib"),
-        numpy=np.__version__,
-        python=platform.python_version(),
-        machine=platform.machine(),
-        cpu=cpu,
-        cpu_count=os.cpu_count(),
-        devices=[str(x) for x in jax.devices()],
-        xla_flags=os.environ.get("XLA_FLAGS", ""),
-        padded_rays_per_surface=n_pad,
-        tolerance_mm=TOLERANCE,
-        config=cfg,
-    )
-
-
-def run_study(cfg, log=print) -> dict:
-    import jax
-
-    jax.config.update("jax_enable_x64", True)
-    t_start = time.perf_counter()
-    cases, fields, n_pad = build_cases(cfg, log)
-    compiled = compile_all(cfg, cases, log)
-    rows, flags, worst = evaluate(cfg, cases, compiled, log)
+    cfg = run.config
+    setup = setup_of(cfg)
+    names = common.lens_names(cfg["lenses"])
+    prescriptions = {n: jb.load_prescription(common.lens_file(n)) for n in names}
+    cases, fields, n_pad = st.pareto_cases(prescriptions, setup, log)
+    t0 = time.perf_counter()
+    compiled = st.pareto_compile(setup, cases, cfg["compile_threads"])
+    log(f"compiled {len(compiled)} solver variants in {time.perf_counter() - t0:.1f} s")
+    rows, flags, worst = st.pareto_evaluate(setup, cases, compiled)
+    log(f"evaluated {len(compiled)} variants on {len(cases)} surfaces")
     times = time_all(cfg, cases, compiled, log)
     for r in rows:
         key = (r["dtype"], r["method"], r["iterations"])
@@ -525,8 +154,6 @@ def run_study(cfg, log=print) -> dict:
         r["ns_per_ray_surface"] = 1e9 * sum(meds) / (len(js) * n_pad)
         r["median_s_per_surface"] = meds if r["scope"] == "surface" else None
     trace_rows = time_trace(cfg, fields, log)
-    hist = iteration_histogram(cfg, flags)
-    claim = paper_claim(cfg, cases, rows, flags, worst)
     checks = [
         dict(
             lens=c["lens"],
@@ -537,144 +164,28 @@ def run_study(cfg, log=print) -> dict:
         )
         for c in cases
     ]
-    ulp32 = [
-        _ulp32(np.abs(c["by_dtype"][dt]["p_ref"]).max(initial=0))
+    ulp = [
+        st.ulp32(np.abs(c["by_dtype"][dt]["p_ref"]).max(initial=0))
         for c in cases
         for dt in cfg["dtypes"]
     ]
-    meta = _meta(cfg, n_pad)
-    meta["runtime_s"] = time.perf_counter() - t_start
+    meta = run.metadata(
+        padded_rays_per_surface=n_pad, tolerance_mm=st.PARETO_TOLERANCE, config=cfg
+    )
     return dict(
         meta=meta,
         fields_deg=fields,
         surfaces=checks,
         rows=rows,
         trace=trace_rows,
-        histogram=hist,
-        claim=claim,
-        pareto=pareto_fronts(rows),
-        ulp32_max=float(max(ulp32)),
+        histogram=st.iteration_histogram(setup, flags),
+        claim=st.paper_claim(setup, cases, rows, flags, worst),
+        pareto=st.pareto_fronts(rows),
+        ulp32_max=float(max(ulp)),
     )
 
 
-def iteration_histogram(cfg, flags):
-    """Per method and dtype: rays needing k = 1..K iterations to reach the floor (0: never)."""
-    out = []
-    ks = sorted(cfg["iterations"])
-    targets = [(dt, ()) for dt in cfg["dtypes"]]
-    if "float64" in cfg["dtypes"]:
-        targets.append(("float64", ("tight",)))
-    for dt, extra in targets:
-        target = cfg["tight_float64_mm"] if extra else cfg["floor_mm"]
-        for label in cfg["methods"]:
-            first = np.zeros(flags[(dt, label, ks[0]) + extra].size, int)
-            for k in reversed(ks):
-                first = np.where(flags[(dt, label, k) + extra], k, first)
-            counts = {str(k): int(np.sum(first == k)) for k in ks}
-            counts["never"] = int(np.sum(first == 0))
-            out.append(
-                dict(
-                    dtype=dt,
-                    target_mm=target,
-                    ulp=dt == "float32",
-                    method=label,
-                    counts=counts,
-                    rays=int(first.size),
-                )
-            )
-    return out
-
-
-def paper_claim(cfg, cases, rows, flags, worst):
-    """float32 false position (sphere proxies), 2 and 3 iterations: rays at <= floor_mm."""
-    dt, label = "float32", "false_position"
-    if dt not in cfg["dtypes"] or label not in cfg["methods"]:
-        return []
-    out = []
-    offsets = np.cumsum([0] + [c["by_dtype"][dt]["n"] for c in cases])
-    kmax = max(cfg["iterations"])
-    for k in (2, 3):
-        if k not in cfg["iterations"]:
-            continue
-        for lens in dict.fromkeys(c["lens"] for c in cases):
-            sel = [
-                r
-                for r in rows
-                if r["scope"] == "surface"
-                and r["lens"] == lens
-                and r["dtype"] == dt
-                and r["method"] == label
-                and r["iterations"] == k
-            ]
-            tot = lambda f, sel=sel: sum(r[f] for r in sel)  # noqa: E731
-            fails = []
-            for j, c in enumerate(cases):
-                if c["lens"] != lens:
-                    continue
-                sl = slice(offsets[j], offsets[j + 1])
-                bad = worst[(dt, label, k)][sl] > cfg["floor_mm"]
-                if not bad.any():
-                    continue
-                b = c["by_dtype"][dt]
-                later = worst[(dt, label, kmax)][sl][bad] > cfg["floor_mm"]
-                fails.append(
-                    dict(
-                        surface=c["surface"],
-                        rays=int(bad.sum()),
-                        max_err_mm=float(worst[(dt, label, k)][sl][bad].max()),
-                        within_ulp_floor=int(np.sum(flags[(dt, label, k)][sl][bad])),
-                        still_above_at_kmax=int(later.sum()),
-                        r_over_sd_min=float(b["r_over_sd"][bad].min()),
-                        fields=sorted({int(f) for f in b["field"][bad]}),
-                    )
-                )
-            out.append(
-                dict(
-                    lens=lens,
-                    iterations=k,
-                    rays=tot("rays"),
-                    ok=tot("ok"),
-                    within_dz=tot("within_dz"),
-                    within_along=tot("within_along"),
-                    within_both=tot("within_both"),
-                    within_floor=tot("within_floor"),
-                    max_dz=max(r["dz_all_max"] for r in sel),
-                    max_along=max(r["along_all_max"] for r in sel),
-                    fails=fails,
-                )
-            )
-    return out
-
-
-def pareto_fronts(rows):
-    """Per dtype: methods/iterations not beaten in both time and max |dz| (all rays)."""
-    out = {}
-    for dt in dict.fromkeys(r["dtype"] for r in rows):
-        pts = sorted(
-            (r["ns_per_ray_surface"], r["dz_all_max"], r["method"], r["iterations"])
-            for r in rows
-            if r["scope"] == "all" and r["dtype"] == dt
-        )
-        front, best = [], math.inf
-        for ns, err, m, k in pts:
-            if err < best:
-                front.append(dict(method=m, iterations=k, ns_per_ray_surface=ns, dz_all_max=err))
-                best = err
-        out[dt] = front
-    return out
-
-
 # ---- outputs -----------------------------------------------------------------------------
-
-
-def _clean(x):
-    if isinstance(x, float) and not math.isfinite(x):
-        return str(x)
-    if isinstance(x, dict):
-        return {k: _clean(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [_clean(v) for v in x]
-    return x
 
 
 def _e(x):
@@ -794,16 +305,12 @@ def _md_checks(result):
     ]
 
 
-def write_outputs(result, out_json, out_md, out_png=None, out_hist=None):
-    for p in (out_json, out_md, out_png, out_hist):
-        if p is not None:
-            pathlib.Path(p).parent.mkdir(parents=True, exist_ok=True)
-    pathlib.Path(out_json).write_text(json.dumps(_clean(result), indent=1))
-    pathlib.Path(out_md).write_text(markdown(result))
-    if out_png is not None:
-        plot_pareto(result, out_png)
-    if out_hist is not None:
-        plot_histogram(result, out_hist)
+def write_outputs(run, result) -> None:
+    out_json, out_md, out_png, out_hist = (run.path(n) for n in OUTPUTS)
+    run.write_json(out_json.name, result)
+    run.write_markdown(out_md.name, markdown(result))
+    plot_pareto(result, out_png)
+    plot_histogram(result, out_hist)
 
 
 # ---- figures -----------------------------------------------------------------------------
@@ -905,19 +412,10 @@ def plot_histogram(result, path):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--config", default=str(DEFAULT_CONFIG))
-    ap.add_argument("--out", default=None, help="directory for the outputs (default: config)")
-    args = ap.parse_args(argv)
-    cfg = load_config(args.config)
-    paths = [cfg[k] for k in ("out_json", "out_md", "out_png", "out_hist_png")]
-    if args.out is not None:
-        paths = [pathlib.Path(args.out) / pathlib.Path(p).name for p in paths]
-    else:
-        paths = [ROOT / p for p in paths]
-    result = run_study(cfg, log=lambda line: print(line, flush=True))
-    write_outputs(result, *paths)
-    print(markdown(result))
+    run = common.start("solver_pareto", DEFAULTS, argv, __doc__)
+    result = run_study(run)
+    write_outputs(run, result)
+    common.log(markdown(result))
 
 
 if __name__ == "__main__":

@@ -1,31 +1,49 @@
-"""Smoke test of experiments/bench_trace.py's core at a tiny size (structure, not speed)."""
+"""The experiment scripts as entry points: smoke runs (structure of the outputs, not speed).
+
+`python experiments/NAME.py CONFIG --out DIR` at the tiny sizes of
+`configs/experiments/smoke/`: bench_trace and solver_pareto in the default run, every
+script in the slow set. (That they use the public API only and load nothing by file path
+is tests/test_imports.py.)
+"""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
+import os
 import pathlib
+import subprocess
+import sys
+
+import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
+EXPERIMENTS = ROOT / "experiments"
+SMOKE = ROOT / "configs" / "experiments" / "smoke"
+SCRIPTS = sorted(p.stem for p in EXPERIMENTS.glob("*.py") if p.stem != "common")
+# the entry points (`python experiments/NAME.py [CONFIG]`): those started by common.start
+ENTRY = [s for s in SCRIPTS if "common.start(" in (EXPERIMENTS / f"{s}.py").read_text()]
 
 
-def _bench():
-    path = ROOT / "experiments" / "bench_trace.py"
-    spec = importlib.util.spec_from_file_location("bench_trace", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+def _experiment(name: str, config: pathlib.Path, out: pathlib.Path, timeout=600):
+    env = dict(os.environ, PYTHONHASHSEED="0")
+    cmd = [sys.executable, str(EXPERIMENTS / f"{name}.py"), str(config), "--out", str(out)]
+    done = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True,
+                          timeout=timeout)  # fmt: skip
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    return done
 
 
-def test_bench_core_tiny(tmp_path):
-    bench = _bench()
-    cfg = bench.load_config()  # the shipped config must parse
-    cfg.update(
-        lenses=["us8427765_ex1_compact_f2.1"], sizes=[8], dtypes=["float32"], repeats=2,
-        optiland=False,
-    )  # fmt: skip
-    result = bench.run_benchmark(cfg, log=lambda line: None)
+def test_every_script_has_a_config_and_a_smoke_config():
+    assert {"bench_trace", "solver_pareto", "solver_stress"} <= set(ENTRY)
+    for name in ENTRY:
+        assert (ROOT / "configs" / "experiments" / f"{name}.yaml").is_file(), name
+        assert (SMOKE / f"{name}.yaml").is_file(), name
+
+
+def test_bench_trace_smoke(tmp_path):
+    _experiment("bench_trace", SMOKE / "bench_trace.yaml", tmp_path)
+    result = json.loads((tmp_path / "bench_trace.json").read_text())
     rows = result["rows"]
     assert [(r["mode"], r["dtype"], r["rays"]) for r in rows] == [
         ("forward", "float32", 64),
@@ -36,29 +54,15 @@ def test_bench_core_tiny(tmp_path):
         assert r["median_s"] > 0 and r["first_call_s"] > 0 and r["compile_s"] >= 0
         assert math.isfinite(r["rays_surfaces_per_s"]) and r["rays_surfaces_per_s"] > 0
         assert 0 < r["valid_fraction"] <= 1
-    assert {"jax", "devices", "date_utc", "x64"} <= set(result["meta"])
-    bench.write_outputs(result, tmp_path / "b.json", tmp_path / "b.md")
-    assert json.loads((tmp_path / "b.json").read_text())["rows"][0]["lens"] == cfg["lenses"][0]
-    assert (tmp_path / "b.md").read_text().count("| us8427765_ex1_compact_f2.1 |") == 2
+    meta = result["meta"]
+    assert {"jax", "devices", "date_utc", "x64", "git_commit", "cpu", "load_avg"} <= set(meta)
+    assert rows[0]["lens"] == "us8427765_ex1_compact_f2.1"
+    assert (tmp_path / "bench_trace.md").read_text().count("| us8427765_ex1_compact_f2.1 |") == 2
 
 
-def _pareto():
-    path = ROOT / "experiments" / "solver_pareto.py"
-    spec = importlib.util.spec_from_file_location("solver_pareto", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-def test_solver_pareto_tiny(tmp_path):
-    pareto = _pareto()
-    cfg = pareto.load_config()  # the shipped config must parse
-    cfg.update(
-        lenses=["us8427765_ex1_compact_f2.1"], grid=6, field_fractions=[0.0, 1.0],
-        dtypes=["float32"], methods={"false_position": ["false_position", "sphere"]},
-        iterations=[1, 2], repeats=2, trace_repeats=0, reference_bisections=40,
-    )  # fmt: skip
-    result = pareto.run_study(cfg, log=lambda line: None)
+def test_solver_pareto_smoke(tmp_path):
+    _experiment("solver_pareto", SMOKE / "solver_pareto.yaml", tmp_path)
+    result = json.loads((tmp_path / "solver_pareto.json").read_text())
     rows = [r for r in result["rows"] if r["scope"] == "all"]
     assert [(r["method"], r["dtype"], r["iterations"]) for r in rows] == [
         ("false_position", "float32", 1),
@@ -70,9 +74,14 @@ def test_solver_pareto_tiny(tmp_path):
         assert r["dz_all_max"] < 1e-5  # float32 false position reaches the hit
     assert result["surfaces"][0]["float32_check"]["max_vs_reference_tracer_mm"] < 1e-9
     assert [h["counts"] for h in result["histogram"]][0].keys() == {"1", "2", "never"}
-    names = ("p.json", "p.md", "p.png", "h.png")  # matplotlib is a dependency
-    paths = [tmp_path / n for n in names]
-    pareto.write_outputs(result, *paths)
-    assert json.loads(paths[0].read_text())["claim"][0]["iterations"] == 2
-    assert "| false_position | float32 | 2 |" in paths[1].read_text()
-    assert all(p.stat().st_size > 0 for p in paths)
+    assert result["claim"][0]["iterations"] == 2
+    assert "| false_position | float32 | 2 |" in (tmp_path / "solver_pareto.md").read_text()
+    for name in ("solver_pareto.png", "solver_iterations_hist.png"):  # matplotlib is required
+        assert (tmp_path / name).stat().st_size > 0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ENTRY)
+def test_every_script_runs_its_smoke_config(name, tmp_path):
+    _experiment(name, SMOKE / f"{name}.yaml", tmp_path)
+    assert any(tmp_path.iterdir()), f"{name} wrote nothing"

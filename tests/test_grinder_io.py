@@ -5,7 +5,6 @@ the key and the value, and the shipped example image is what its script draws.""
 
 from __future__ import annotations
 
-import importlib.util
 import math
 import pathlib
 
@@ -169,26 +168,20 @@ def test_dust_image_config_errors_name_file_key_and_value(tmp_path):
         load_dust_image(tmp_path / "hot.exr")
 
 
-def _make_dust_image():
-    path = ROOT / "experiments" / "make_dust_image.py"
-    spec = importlib.util.spec_from_file_location("make_dust_image", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 def test_shipped_dust_image_and_config():
     """configs/bokeh/dust/specks.png is the script's default image (8-bit codes), mostly
     clear, with opaque specks; the Sony dust config reads it instead of procedural dust."""
     shipped = ROOT / "configs" / "bokeh" / "dust" / "specks.png"
     img = load_dust_image(shipped)
-    drawn = _make_dust_image().dust_image()
+    from jaxbokeh.study import dust_image  # what experiments/make_dust_image.py writes
+
+    drawn = dust_image()
     np.testing.assert_allclose(img, np.rint(drawn * 255) / 255, atol=1e-6)
     assert img.shape == (384, 384) and img.mean() > 0.99 and img.min() < 0.3
     dust, ground = (load_render_config(ROOT / "configs" / "bokeh" / f"sony_fe55_on_axis_{k}.yaml")
                     for k in ("dust", "grinder"))  # fmt: skip
-    params = dict(dust.grinder["params"])
+    params = dict(dust.grinder.params)
     assert pathlib.Path(params.pop("dust_image")) == shipped
-    assert params.pop("dust_density") == 0.0 and params == ground.grinder["params"]
+    assert params.pop("dust_density") == 0.0 and params == ground.grinder.params
     same = ("lens", "wavelength_nm", "focus", "light", "aperture", "sensor", "rays", "png")
     assert all(getattr(dust, k) == getattr(ground, k) for k in same)

@@ -1,18 +1,19 @@
-"""The root finders on the stress set (configs/stress/): the float64 reference against closed
-forms, the default solver's safety (no NaN, no wrong OK), the phone lenses at large field,
-and Newton from the vertex plane failing where it is expected to."""
+"""The root finders on the stress set (configs/stress/, `jaxbokeh.study`): the float64
+reference against closed forms, the default solver's safety (no NaN, no wrong OK), the
+phone lenses at large field, and Newton from the vertex plane failing where it is
+expected to."""
 
 from __future__ import annotations
 
-import copy
-import importlib.util
 import pathlib
 
 import jax.numpy as jnp
 import numpy as np
 import pytest
+import yaml
 
 import jaxbokeh as jb
+import jaxbokeh.study as st
 from jaxbokeh.solvers.reference import HIT, MISS, OUTSIDE, crossings, first_hit
 from jaxbokeh.trace import DEFAULT_SOLVER, quadric_hit
 
@@ -20,29 +21,18 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 STRESS = ROOT / "configs" / "stress"
 
 
-def _experiment():
-    path = ROOT / "experiments" / "solver_stress.py"
-    spec = importlib.util.spec_from_file_location("solver_stress", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 @pytest.fixture(scope="module")
-def exp():
-    return _experiment()
-
-
-@pytest.fixture(scope="module")
-def small(exp):
+def small():
     """The stress set with fewer rays per family (same surfaces and generators)."""
-    cfg = copy.deepcopy(exp.load_config())
+    cfg = yaml.safe_load((STRESS / "stress_set.yaml").read_text())
+    assert set(cfg) == set(st.STRESS_SET_KEYS)
     for fam in cfg["families"].values():
         fam["rays"] = min(fam["rays"], 48)
         if "candidates" in fam:
             fam["candidates"] = 3000
-    surfaces = exp.load_surfaces(cfg)
-    return cfg, surfaces, exp.stress_set(cfg, surfaces)
+    lenses = {n: jb.load_prescription(STRESS / f"{n}.yaml") for n in cfg["lenses"]}
+    surfaces = st.stress_surfaces(cfg, lenses)
+    return cfg, surfaces, st.stress_set(cfg, surfaces)
 
 
 # ------------------------------------------------------------------ the reference
@@ -134,21 +124,19 @@ def test_phone_lenses_large_field_beyond_rim_float32_vs_float64(stem):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("dtype", [np.float32, np.float64], ids=["float32", "float64"])
-def test_default_solver_no_nan_on_the_stress_set(exp, small, dtype):
+def test_default_solver_no_nan_on_the_stress_set(small, dtype):
     """No NaN in values or gradients and no divergence, on every ray of the stress set."""
     cfg, surfaces, cases = small
-    res = exp.run_local(
-        cases, surfaces, DEFAULT_SOLVER[jnp.dtype(dtype)], "sphere", np.dtype(dtype)
-    )
-    ref_t, ref_code = exp.references(cases, surfaces, np.dtype(dtype))
-    lab = exp.classify(res, ref_t, ref_code, np.dtype(dtype), cfg["wrong_root_mm"], 1e3)
-    counts = {c: int(lab[c].sum()) for c in exp.COUNTS}
+    res = st.run_local(cases, surfaces, DEFAULT_SOLVER[jnp.dtype(dtype)], "sphere", np.dtype(dtype))
+    ref_t, ref_code = st.references(cases, surfaces, np.dtype(dtype))
+    lab = st.classify(res, ref_t, ref_code, np.dtype(dtype), cfg["wrong_root_mm"], 1e3)
+    counts = {c: int(lab[c].sum()) for c in st.STRESS_COUNTS}
     assert counts["nan"] == 0 and counts["grad_nan"] == 0 and counts["diverged"] == 0, counts
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("dtype", [np.float32, np.float64], ids=["float32", "float64"])
-def test_default_solver_ok_rays_within_tolerance(exp, small, dtype):
+def test_default_solver_ok_rays_within_tolerance(small, dtype):
     """Every ray the default reports OK is within tolerance of the reference first hit.
 
     Before the first-crossing certificate, float64 returned a ray crossing the wavy surface
@@ -156,21 +144,19 @@ def test_default_solver_ok_rays_within_tolerance(exp, small, dtype):
     of evaluating the sag in float32 (phone-lens rims cancel terms of ~30 mm)."""
     cfg, surfaces, cases = small
     solver = DEFAULT_SOLVER[jnp.dtype(dtype)]
-    res = exp.run_local(cases, surfaces, solver, "sphere", np.dtype(dtype))
-    ref_t, ref_code = exp.references(cases, surfaces, np.dtype(dtype))
-    lab = exp.classify(res, ref_t, ref_code, np.dtype(dtype), cfg["wrong_root_mm"], 1e3)
-    counts = {c: int(lab[c].sum()) for c in exp.COUNTS}
+    res = st.run_local(cases, surfaces, solver, "sphere", np.dtype(dtype))
+    ref_t, ref_code = st.references(cases, surfaces, np.dtype(dtype))
+    lab = st.classify(res, ref_t, ref_code, np.dtype(dtype), cfg["wrong_root_mm"], 1e3)
+    counts = {c: int(lab[c].sum()) for c in st.STRESS_COUNTS}
     assert counts["wrong_root"] == 0 and counts["outside_tol"] == 0, counts
 
 
 @pytest.mark.slow
-def test_newton_from_the_vertex_fails_on_the_stress_set(exp, small):
+def test_newton_from_the_vertex_fails_on_the_stress_set(small):
     """Newton from the vertex plane (no bracket) returns wrong roots with status OK."""
     cfg, surfaces, cases = small
     pick = [c for c in cases if c["family"] in ("grazing", "double_crossing", "large_field")]
-    res = exp.run_local(
-        pick, surfaces, jb.Newton(8, start="vertex"), "sphere", np.dtype(np.float64)
-    )
-    ref_t, ref_code = exp.references(pick, surfaces, np.dtype(np.float64))
-    lab = exp.classify(res, ref_t, ref_code, np.dtype(np.float64), cfg["wrong_root_mm"], 1e3)
+    res = st.run_local(pick, surfaces, jb.Newton(8, start="vertex"), "sphere", np.dtype(np.float64))
+    ref_t, ref_code = st.references(pick, surfaces, np.dtype(np.float64))
+    lab = st.classify(res, ref_t, ref_code, np.dtype(np.float64), cfg["wrong_root_mm"], 1e3)
     assert int(lab["wrong_root"].sum()) + int(lab["diverged"].sum()) >= 1

@@ -25,5 +25,5 @@ optiland: true              # also time Optiland's NumPy trace (float64), when i
 optiland_sizes: [512]
 optiland_repeats: 3
 optiland_tol: 1.0e-9         # Optiland's aspheric Newton tolerance on |z - sag| (mm)
-out_json: figures/bench_trace.json
-out_md: figures/bench_trace.md
+x64: true                   # float64 rows, and Optiland's rays in float64
+out_dir: figures            # bench_trace.json, bench_trace.md

@@ -2,7 +2,7 @@
 # Rays: collimated grid x grid beams filling `fill` x the paraxial entrance pupil at each
 # `field_fractions` x the lens's usable field (the last angle at which half of a meridional
 # fan of 21 rays still passes, as jaxbokeh.io._plot.default_fields). The rays arriving at
-# every aspheric surface come from the float64 reference tracer (tests/reference_tracer.py).
+# every aspheric surface come from the float64 reference tracer (jaxbokeh.study.reference_tracer).
 lenses: aspheric            # 'aspheric' = every configs/lenses file with an aspheric surface
 grid: 64                    # rays per side of each collimated grid
 fill: 1.05                  # grid width / entrance-pupil diameter
@@ -23,7 +23,5 @@ reference_bisections: 60    # float64 bisection steps in the sphere-proxy bracke
 reference_newton: 4         # ... then Newton polishing steps (last step <= 1e-13 mm)
 floor_mm: 1.0e-6            # the accuracy target; float32 adds 1 ulp of the hit's largest coordinate
 compile_threads: 2
-out_json: figures/solver_pareto.json
-out_md: figures/solver_pareto.md
-out_png: figures/solver_pareto.png
-out_hist_png: figures/solver_iterations_hist.png
+x64: true                   # float64 references (and the float64 rows)
+out_dir: figures            # solver_pareto.{json,md,png}, solver_iterations_hist.png

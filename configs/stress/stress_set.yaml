@@ -1,5 +1,6 @@
-# Stress set for the aspheric root finders (experiments/solver_stress.py,
-# tests/test_solver_stress.py). Lengths in mm, angles in degrees.
+# Stress set for the aspheric root finders (experiments/solver_stress.py and
+# stress_defaults.py, tests/test_solver_stress.py; read by jaxbokeh.study: stress_surfaces,
+# stress_set). Lengths in mm, angles in degrees. Which methods run: configs/experiments/.
 #
 # Surfaces are taken from the two phone lenses here (lens: file stem, surface: 0-based
 # index) or written inline (c in 1/mm, k, aspheric {power: coefficient}, semi_diameter).
@@ -74,15 +75,5 @@ whole_lens:           # jaxbokeh.trace of the phone lenses, collimated grids
   fields_deg: [0.0, 30.0, 38.0, 45.0]
   fill: 1.3                     # x the paraxial entrance pupil: part beyond the stop rim
 
-methods:
-  solvers: [false_position, illinois, anderson_bjorck, bisection, newton_vertex, newton_bracket]
-  plane_proxy: [false_position]   # also with plane-slab proxies (rebuild_proxies(kind='plane'))
-  iterations: [2, 3, 4, 8]
-  dtypes: [float32, float64]
-
-tolerance_mm: {float32: 1.0e-6, float64: 1.0e-9}  # float32 also + 1 ulp of the largest coordinate
-wrong_root_mm: 1.0e-3
+wrong_root_mm: 1.0e-3            # status OK this far (mm) from the reference first hit: wrong root
 diverged_mm: 1000.0               # |t| beyond this, or far outside the bracket: diverged
-
-out_json: figures/solver_stress.json
-out_md: figures/solver_stress.md

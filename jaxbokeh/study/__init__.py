@@ -13,3 +13,61 @@ jaxbokeh.trace, jaxbokeh.grinder, jaxbokeh.render, jaxbokeh.fourier, jaxbokeh.sc
 jaxbokeh.io (and jax, equinox, jaxtyping, numpy, optiland, rayoptics, opticalglass).
 Their public API only, never a private module of one; nothing in jaxbokeh imports it.
 """
+
+from jaxbokeh.study import optiland_peer, rayoptics_peer, reference_tracer
+from jaxbokeh.study._dust_image import dust_image
+from jaxbokeh.study._solver_pareto import (
+    TOLERANCE as PARETO_TOLERANCE,
+    LoopBisection,
+    ParetoSetup,
+    build_cases as pareto_cases,
+    compile_all as pareto_compile,
+    evaluate as pareto_evaluate,
+    iteration_histogram,
+    paper_claim,
+    pareto_fronts,
+    ulp32,
+)
+from jaxbokeh.study._stress import (
+    COUNTS as STRESS_COUNTS,
+    STRESS_SET_KEYS,
+    classify,
+    classify_lens,
+    lens_rays,
+    reference_trace,
+    references,
+    run_lens,
+    run_local,
+    solver_of,
+    stress_set,
+    stress_surfaces,
+)
+
+__all__ = [
+    "PARETO_TOLERANCE",
+    "STRESS_COUNTS",
+    "STRESS_SET_KEYS",
+    "LoopBisection",
+    "ParetoSetup",
+    "classify",
+    "classify_lens",
+    "dust_image",
+    "iteration_histogram",
+    "lens_rays",
+    "optiland_peer",
+    "paper_claim",
+    "pareto_cases",
+    "pareto_compile",
+    "pareto_evaluate",
+    "pareto_fronts",
+    "rayoptics_peer",
+    "reference_trace",
+    "reference_tracer",
+    "references",
+    "run_lens",
+    "run_local",
+    "solver_of",
+    "stress_set",
+    "stress_surfaces",
+    "ulp32",
+]
