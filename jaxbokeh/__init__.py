@@ -15,6 +15,7 @@ from jaxbokeh.io import (
     load_lens,
     load_prescription,
     load_rays,
+    load_scene,
     parse_prescription,
 )
 from jaxbokeh.lens import (
@@ -34,6 +35,7 @@ from jaxbokeh.render import (
     rasterize,
     render_bokeh,
 )
+from jaxbokeh.scene import RenderInfo, Scene, render_scene
 from jaxbokeh.solvers import (
     AndersonBjorck,
     Bisection,
@@ -94,6 +96,10 @@ __all__ = [
     "load_lens",
     "load_prescription",
     "load_rays",
+    "load_scene",
+    "RenderInfo",
+    "Scene",
+    "render_scene",
     "make_solver",
     "paraxial",
     "parse_prescription",

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pathlib
 import sys
+import time
 
 from jaxbokeh.io._render_config import RAYS_MAX, RAYS_MIN
 
@@ -45,22 +46,32 @@ def _cmd_render(args) -> int:
     if args.x64:
         jax.config.update("jax_enable_x64", True)
     import jax.numpy as jnp
+    import numpy as np
 
-    from jaxbokeh.io import InputError
-    from jaxbokeh.io._render_config import load_render_config
-    from jaxbokeh.io._render_run import output_paths, render_config, setup_render, write_render
+    from jaxbokeh.io import (
+        InputError,
+        load_render_config,
+        output_paths,
+        scene_from_config,
+        write_render,
+    )
+    from jaxbokeh.scene import render_scene
 
     cfg = load_render_config(args.config, rays=args.rays)
     output_paths(cfg, args.out)  # a writable place inside --out, before any work
     try:
-        setup = setup_render(cfg, jnp.float64 if args.x64 else jnp.float32)
-        image, seconds = render_config(setup, progress=False if args.no_progress else None)
+        scene = scene_from_config(cfg, jnp.float64 if args.x64 else jnp.float32)
+        t0 = time.perf_counter()
+        bar = None if args.no_progress else _progress_bar()
+        image, info = render_scene(scene, progress=bar)
+        image = np.asarray(image, np.float32)
+        seconds = time.perf_counter() - t0
     except InputError:
         raise
     except ValueError as e:  # a check deeper down: still one line, naming the config
         print(f"jaxbokeh: error: {cfg.path}: {e}", file=sys.stderr)
         return 1
-    summary = write_render(setup, image, args.out, seconds)
+    summary = write_render(scene, image, info, args.out, seconds)
     s = summary
     print(
         f"rendered {cfg.name}: {cfg.rays}^2 rays, {s['sensor_pixels'][0]}x{s['sensor_pixels'][1]}"
@@ -69,3 +80,22 @@ def _cmd_render(args) -> int:
     )
     print(f"wrote {s['exr']}, {s['png']}")
     return 0
+
+
+def _progress_bar(min_blocks: int = 5):
+    """A progress callback for `render_scene`: a bar on stderr once there are at least
+    `min_blocks` blocks of rays (short renders print nothing)."""
+
+    def show(done: int, total: int, elapsed: float) -> None:
+        if total < min_blocks:
+            return
+        width = 30
+        filled = int(width * done / total)
+        eta = elapsed / done * (total - done)
+        bar = "#" * filled + "-" * (width - filled)
+        sys.stderr.write(f"\r  [{bar}] {done}/{total} blocks, {elapsed:.1f} s, eta {eta:.1f} s")
+        if done == total:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+    return show

@@ -1,4 +1,5 @@
-"""Reading prescriptions, lenses and rays from files; image files (OpenImageIO).
+"""Reading and writing formats: prescriptions, Zemax files, lenses, rays, render configs and
+scenes (`load_scene`), image files (OpenImageIO) and render outputs (`write_render`).
 
 May import: jaxbokeh._arrays, jaxbokeh.glass, jaxbokeh.surfaces, jaxbokeh.solvers, jaxbokeh.lens,
 jaxbokeh.trace, jaxbokeh.grinder, jaxbokeh.render, jaxbokeh.fourier, jaxbokeh.scene (and jax,
@@ -29,6 +30,28 @@ from jaxbokeh.io._prescription import (
     parse_prescription,
     prescription_to_mapping,
 )
+from jaxbokeh.io._render_config import (
+    ApertureConfig,
+    FocusConfig,
+    FrftConfig,
+    GrinderConfig,
+    LightConfig,
+    PngConfig,
+    RenderConfig,
+    RenderConfigError,
+    SensorConfig,
+    SolverConfig,
+    config_mapping,
+    load_render_config,
+    write_render_config,
+)
+from jaxbokeh.io._scene_io import (
+    load_scene,
+    output_paths,
+    save_scene,
+    scene_from_config,
+    write_render,
+)
 from jaxbokeh.io._zemax import ZemaxError, parse_zmx, read_zmx
 
 __all__ = [
@@ -55,6 +78,24 @@ __all__ = [
     "load_rays",
     "parse_prescription",
     "prescription_to_mapping",
+    "ApertureConfig",
+    "FocusConfig",
+    "FrftConfig",
+    "GrinderConfig",
+    "LightConfig",
+    "PngConfig",
+    "RenderConfig",
+    "RenderConfigError",
+    "SensorConfig",
+    "SolverConfig",
+    "config_mapping",
+    "load_render_config",
+    "write_render_config",
+    "load_scene",
+    "output_paths",
+    "save_scene",
+    "scene_from_config",
+    "write_render",
     "ZemaxError",
     "parse_zmx",
     "read_zmx",

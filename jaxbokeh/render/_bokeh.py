@@ -10,7 +10,6 @@ their boundary row, so memory is bounded and the sum over blocks equals the whol
 from __future__ import annotations
 
 import math
-import sys
 import time
 
 import equinox as eqx
@@ -129,8 +128,9 @@ def render_bokeh(
     solver=None,
     wavelength_nm: float = 587.5618,
     block_rays: int = 1 << 18,
-    progress: bool | None = None,
+    progress=None,
     grinder=None,
+    z_plane: float | None = None,
 ) -> jnp.ndarray:
     """The (H, W) bokeh texture: energy per pixel from a light of unit intensity (finite)
     or unit irradiance (at infinity) through an N x N entrance grid.
@@ -145,15 +145,18 @@ def render_bokeh(
             lens's own stop circle.
         solver: aspheric root finder (default as in `trace`).
         block_rays: rays traced and rasterized together (memory bound).
-        progress: print a progress bar on stderr (default: when there are > 4 blocks).
+        progress: None (or False), or called as `progress(done, total, seconds)` after each block
+            of rays (the caller's progress bar: the numerics print nothing).
         grinder: per-surface fabrication errors (`jaxbokeh.grinder`, see `trace`).
+        z_plane: the entrance plane's z (mm; default `entrance_plane_z(lens)`, which needs
+            a concrete first surface: pass it when tracing through the lens's leaves).
     """
-    z_plane = entrance_plane_z(lens)
+    if z_plane is None:
+        z_plane = entrance_plane_z(lens)
     if window is None:
         window = aim_window(lens, light, aperture=aperture, wavelength_nm=wavelength_nm).window
     grid = entrance_grid(light, window, n, z_plane, wavelength_nm, lens.dtype)
     blocks = _blocks(n, max(1, block_rays // n))
-    show = len(blocks) > 4 if progress is None else progress
     image = jnp.zeros(sensor.shape, lens.dtype)
     t0 = time.perf_counter()
     for i, (a, b) in enumerate(blocks):
@@ -167,17 +170,7 @@ def render_bokeh(
         w = grid.weights[a : b + 1] * res.transmission.reshape(b + 1 - a, n)
         ok = res.valid.reshape(b + 1 - a, n)
         image = image + rasterize(pos, w, ok, sensor, cell_area=grid.cell_area)
-        if show:
-            _progress(i + 1, len(blocks), time.perf_counter() - t0)
+        if progress:
+            progress(i + 1, len(blocks), time.perf_counter() - t0)
     return image
 
-
-def _progress(done: int, total: int, elapsed: float) -> None:
-    width = 30
-    filled = int(width * done / total)
-    eta = elapsed / done * (total - done)
-    bar = "#" * filled + "-" * (width - filled)
-    sys.stderr.write(f"\r  [{bar}] {done}/{total} blocks, {elapsed:.1f} s, eta {eta:.1f} s")
-    if done == total:
-        sys.stderr.write("\n")
-    sys.stderr.flush()
