@@ -1,30 +1,28 @@
 """What a barrel stop costs and what it removes: the Sony FE 55 with and without the
 flare-cut stop its data file states (not patent data; README "Mechanical vignetting").
 
-    python experiments/bench_barrel.py [--grid 512] [--repeat 8] [--out figures]
+    python experiments/bench_barrel.py [configs/experiments/bench_barrel.yaml] [--out DIR]
 
-Speed: `jb.trace` forward, float32, `--grid`^2 collimated rays at 10 deg, the two lenses
-(same prescription, `barrel` emptied for the plain one) timed in alternation in one
-process after one compile each, so both see the same machine load; min, median and max.
-Effect (float64, 256^2 rays filling 1.3 x the pupil, focused at 2 m as the bokeh renders):
-per field, the share of passing rays the stop removes, and the share of passing rays
-landing sideways beyond 0.47 mm (the 18-deg cat's eye is 0.45 mm wide each side: the
-wings); on axis, the number of rays whose status changes. Writes `bench_barrel.json`
-and `bench_barrel.md`.
+Speed: `jb.trace` forward, float32, `grid`^2 collimated rays at 10 deg, the two lenses
+(same prescription, `barrel` emptied for the plain one) timed in alternation (`repeat`
+times) in one process after one compile each, so both see the same machine load; min,
+median and max. Effect (float64, `effect_grid`^2 rays filling 1.3 x the pupil, focused at
+2 m as the bokeh renders): per field, the share of passing rays the stop removes, and the
+share of passing rays landing sideways beyond 0.47 mm (the 18-deg cat's eye is 0.45 mm
+wide each side: the wings); on axis, the number of rays whose status changes. Writes
+`bench_barrel.json` and `bench_barrel.md` into `out_dir`.
 """
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
-import json
-import pathlib
-import platform
 import statistics
 import time
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
-SONY = ROOT / "configs" / "lenses" / "sony_fe55_f1.8_za_US20150092100_ex1.yaml"
+import common
+
+SONY = common.lens_file("sony_fe55_f1.8_za_US20150092100_ex1")
+DEFAULTS = dict(grid=512, repeat=8, effect_grid=256, cpu_devices=0, x64=True)
 FOCUS_MM = 2000.0
 WING_X_MM = 0.47
 FIELDS_DEG = (0.0, 10.0, 14.0, 18.0)
@@ -55,11 +53,12 @@ def speed(grid: int, repeat: int) -> dict:
             jax.block_until_ready(jb.trace(lens, rays).positions)
             times[k].append(time.perf_counter() - t)
     out = {k: dict(min=min(v), median=statistics.median(v), max=max(v)) for k, v in times.items()}
+    out["load_avg"] = common.load_average()
     out["median_ratio"] = out["barrel"]["median"] / out["plain"]["median"]
     return out
 
 
-def effect() -> list[dict]:
+def effect(grid: int) -> list[dict]:
     import jax.numpy as jnp
     import numpy as np
 
@@ -68,7 +67,7 @@ def effect() -> list[dict]:
     lenses = {k: jb.focus(v, FOCUS_MM) for k, v in _lenses(jnp.float64).items()}
     rows = []
     for field in FIELDS_DEG:
-        rays = jb.collimated_grid(lenses["plain"], 256, field, fill=1.3)
+        rays = jb.collimated_grid(lenses["plain"], grid, field, fill=1.3)
         res = {k: jb.trace(lens, rays) for k, lens in lenses.items()}
         ok = {k: np.asarray(r.valid) for k, r in res.items()}
         wing = {
@@ -100,7 +99,7 @@ def _markdown(result: dict) -> str:
         "",
         f"median ratio barrel / plain: {s['median_ratio']:.3f}",
         "",
-        "Effect (float64, 256^2 rays, 1.3 x pupil, focused at 2 m):",
+        f"Effect (float64, {result['effect_grid']}^2 rays, 1.3 x pupil, focused at 2 m):",
         "",
         "| field (deg) | passing plain | passing barrel | removed | wings plain | wings barrel "
         "| status changed |",
@@ -115,29 +114,22 @@ def _markdown(result: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--grid", type=int, default=512)
-    ap.add_argument("--repeat", type=int, default=8)
-    ap.add_argument("--out", default=str(ROOT / "figures"))
-    args = ap.parse_args()
-    import jaxbokeh as jb
-
-    jb.use_cpu_cores()
+def main(argv=None) -> None:
+    run = common.start("bench_barrel", DEFAULTS, argv, __doc__)
+    cfg = run.config
     import jax
 
-    sp = speed(args.grid, args.repeat)
-    jax.config.update("jax_enable_x64", True)
+    sp = speed(cfg["grid"], cfg["repeat"])
     result = dict(
-        grid=args.grid, repeat=args.repeat, machine=f"{platform.machine()}, "
-        f"{len(jax.devices())} {jax.default_backend()} device(s)",
-        speed=sp, effect=effect(),
+        grid=cfg["grid"], repeat=cfg["repeat"], effect_grid=cfg["effect_grid"],
+        machine=f"{common.metadata()['cpu']}, {len(jax.devices())} {jax.default_backend()} "
+        "device(s)",
+        speed=sp, effect=effect(cfg["effect_grid"]),
     )  # fmt: skip
-    out = pathlib.Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "bench_barrel.json").write_text(json.dumps(result, indent=2) + "\n")
+    result["meta"] = run.metadata(config=cfg)
+    run.write_json("bench_barrel.json", result)
     md = _markdown(result)
-    (out / "bench_barrel.md").write_text(md)
+    run.write_markdown("bench_barrel.md", md)
     print(md, end="")
 
 

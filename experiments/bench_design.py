@@ -6,37 +6,21 @@
   step) vs differentiating through the solver iterations, each with and without
   `jax.checkpoint` on the surface step; and how far the two gradients differ.
 
-    python experiments/bench_design.py [--config configs/bench_design.yaml]
+    python experiments/bench_design.py [configs/experiments/bench_design.yaml] [--out DIR]
+
+Writes bench_design.json and bench_design.md into `out_dir` (or DIR).
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import pathlib
-import statistics
-import time
+import common
 
-import yaml
-
-import jaxbokeh as jb
-
-ROOT = pathlib.Path(__file__).resolve().parent.parent
+DEFAULTS = dict(lenses=common.REQUIRED, grid=512, field_deg=10.0, repeats=5, cpu_devices=0)
 
 
 def _time(fn, repeats):
-    import jax
-
-    t0 = time.perf_counter()
-    out = jax.block_until_ready(fn())
-    first = time.perf_counter() - t0
-    ts = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        jax.block_until_ready(fn())
-        ts.append(time.perf_counter() - t0)
-    med = statistics.median(ts)
-    return out, med, max(first - med, 0.0)
+    tm, out = common.timed(fn, repeats)
+    return out, tm.median_s, tm.compile_s
 
 
 def bench_lens(name, grid, field_deg, repeats):
@@ -44,7 +28,9 @@ def bench_lens(name, grid, field_deg, repeats):
     import jax.numpy as jnp
     import numpy as np
 
-    lens = jb.load_lens(ROOT / "configs" / "lenses" / f"{name}.yaml")
+    import jaxbokeh as jb
+
+    lens = jb.load_lens(common.lens_file(name))
     rays = jb.collimated_grid(lens, grid, field_deg)
     work = rays.count * lens.num_surfaces
     rows = []
@@ -91,28 +77,23 @@ def bench_lens(name, grid, field_deg, repeats):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--config", default=str(ROOT / "configs" / "bench_design.yaml"))
-    args = ap.parse_args(argv)
-    cfg = yaml.safe_load(pathlib.Path(args.config).read_text())
-    ndev = jb.use_cpu_cores(cfg.get("cpu_devices") or None)
+    run = common.start("bench_design", DEFAULTS, argv, __doc__)
+    cfg = run.config
+    import jax
+
+    ndev = len(jax.devices())
     rows = []
     for name in cfg["lenses"]:
         for r in bench_lens(name, cfg["grid"], cfg["field_deg"], cfg["repeats"]):
             rows.append(r)
-            print(
+            common.log(
                 f"{r['lens'][:28]:28s} {r['variant']:36s} {r['mode']:15s} "
                 f"compile {r['compile_s']:6.2f} s  median {r['median_s'] * 1e3:8.1f} ms  "
                 f"{r['mrays_surf_per_s']:7.1f} M/s"
             )
-    meta = {
-        "devices": ndev,
-        "grid": cfg["grid"],
-        "field_deg": cfg["field_deg"],
-        "dtype": "float32",
-        "date": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-    }
-    (ROOT / cfg["out_json"]).write_text(json.dumps({"meta": meta, "rows": rows}, indent=1))
+    meta = run.metadata(grid=cfg["grid"], field_deg=cfg["field_deg"], dtype="float32")
+    meta["date"] = meta["date_utc"]
+    run.write_json("bench_design.json", {"meta": meta, "rows": rows})
     lines = [
         "# jaxbokeh design-choice benchmark",
         "",
@@ -130,8 +111,8 @@ def main(argv=None):
             f"{r['median_s'] * 1e3:.1f} | {r['mrays_surf_per_s']:.1f} | "
             f"{'' if d is None else f'{d:.1e}'} |"
         )
-    (ROOT / cfg["out_md"]).write_text("\n".join(lines) + "\n")
-    print(f"wrote {cfg['out_json']} and {cfg['out_md']}")
+    md = run.write_markdown("bench_design.md", lines)
+    common.log(f"wrote {md} and bench_design.json")
 
 
 if __name__ == "__main__":

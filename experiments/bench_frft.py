@@ -16,9 +16,11 @@ When `torch` and `torch-frft` are importable (optional, never a dependency), the
 complex64 input goes through `torch_frft.frft_module.frft` along dim -1 then -2 in the same
 process, with its time and error; otherwise that row is skipped and the markdown says so.
 
-    python experiments/bench_frft.py [--sizes 512 1024] [--repeats 10] [--torch-max 1024]
-                                     [--quick] [--out DIR]
-    python experiments/bench_frft.py --block-sweep --sizes 512 1024 2048   # row blocks
+    python experiments/bench_frft.py [configs/experiments/bench_frft.yaml] [--out DIR]
+    python experiments/bench_frft.py configs/experiments/bench_frft_blocks.yaml  # row blocks
+
+Writes bench_frft.json and bench_frft.md (the block sweep: bench_frft_blocks.json) into
+`out_dir` (or DIR).
 
 Each size runs in a fresh process (the state the dense and torch runs leave in the
 allocator slowed the next size's chirp by 1.6x); torch-frft shares the process of its size.
@@ -28,19 +30,20 @@ takes about 5 minutes, 3 of them in torch-frft at 2048.
 
 from __future__ import annotations
 
-import argparse
-import datetime
 import importlib.metadata
 import json
-import os
 import pathlib
-import platform
 import statistics
 import time
 
+import common
 import numpy as np
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
+DEFAULTS = dict(
+    sizes=[512, 1024, 2048], methods=["chirp", "matrix", "direct", "dfrft"], dense_max=1024,
+    alpha=0.15, repeats=10, torch=True, torch_max=4096, block_sweep=False, isolate=True,
+    rows_only=False, x64=True,
+)  # fmt: skip
 GAUSS = ((0.6 - 0.4j, 0.8, -0.5), (1.0, -0.4, 0.3))  # (c, x0, nu0) along y and x
 
 
@@ -136,16 +139,13 @@ def bench_torch(n, alpha, repeats, log):
     return rows
 
 
-def _meta(args, have_torch):
-    import jax
-
-    meta = dict(
-        date=datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-        jax=jax.__version__, devices=[str(d) for d in jax.devices()],
-        machine=platform.machine(), cpu_count=os.cpu_count(),
-        load_average=os.getloadavg()[0], alpha=args.alpha, dtype="complex64",
-        repeats=args.repeats, input="separable generalized Gaussian " + repr(GAUSS),
+def _meta(run, have_torch):
+    cfg = run.config
+    meta = run.metadata(
+        load_average=common.load_average(), alpha=cfg["alpha"], dtype="complex64",
+        repeats=cfg["repeats"], input="separable generalized Gaussian " + repr(GAUSS),
     )  # fmt: skip
+    meta["date"] = meta["date_utc"]
     if have_torch:
         meta["torch"] = importlib.metadata.version("torch")
         meta["torch_frft"] = importlib.metadata.version("torch-frft")
@@ -214,70 +214,51 @@ def block_sweep(n, repeats, log) -> list[dict]:
     return rows
 
 
-def _isolated(argv, sizes) -> list[dict]:
-    """Each size in a fresh process (same arguments otherwise). In one process the 1024^2
+def _isolated(run) -> list[dict]:
+    """Each size in a fresh process (same config otherwise). In one process the 1024^2
     chirp timings after the 512^2 dense and torch runs were 1.6x slower (87-137 ms against
     59-83 ms alone): that measured the allocator state those runs leave, not the FrFT."""
     import subprocess
     import sys
     import tempfile
 
+    import yaml
+
     rows = []
-    base = list(sys.argv[1:] if argv is None else argv)
-    for n in sizes:
+    for n in run.config["sizes"]:
         with tempfile.TemporaryDirectory() as tmp:
-            out = pathlib.Path(tmp) / "rows.json"
-            cmd = [sys.executable, __file__, *base, "--sizes", str(n), "--rows-to", str(out)]
-            subprocess.run(cmd, check=True)
-            rows += json.loads(out.read_text())
+            child = dict(run.config, sizes=[n], rows_only=True, out_dir=tmp)
+            path = pathlib.Path(tmp) / "child.yaml"
+            path.write_text(yaml.safe_dump(child))
+            subprocess.run([sys.executable, __file__, str(path)], check=True)
+            rows += json.loads((pathlib.Path(tmp) / "rows.json").read_text())
     return rows
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--sizes", type=int, nargs="+", default=[512, 1024, 2048])
-    p.add_argument("--methods", nargs="+", default=["chirp", "matrix", "direct", "dfrft"])
-    p.add_argument("--dense-max", type=int, default=1024)
-    p.add_argument("--alpha", type=float, default=0.15)
-    p.add_argument("--repeats", type=int, default=10)
-    p.add_argument("--no-torch", action="store_true")
-    p.add_argument("--torch-max", type=int, default=4096, help="largest N for torch-frft")
-    p.add_argument("--quick", action="store_true", help="64 and 128 only, 2 repeats")
-    p.add_argument("--out", type=pathlib.Path, default=ROOT / "figures")
-    p.add_argument("--block-sweep", action="store_true",
-                   help="only time one axis at several row-block sizes")  # fmt: skip
-    p.add_argument("--rows-to", type=pathlib.Path, default=None, help=argparse.SUPPRESS)
-    args = p.parse_args(argv)
-    if args.quick:
-        args.repeats = 2
-        if args.rows_to is None:
-            args.sizes = [64, 128]
-    import jax
-
-    jax.config.update("jax_enable_x64", True)  # float64 references; the data path is complex64
-    have_torch = not args.no_torch and _torch_frft() is not None
-    if args.block_sweep:
-        sweep = [r for n in args.sizes for r in block_sweep(n, args.repeats, print)]
-        args.out.mkdir(parents=True, exist_ok=True)
-        (args.out / "bench_frft_blocks.json").write_text(json.dumps(sweep, indent=1) + "\n")
+    run = common.start("bench_frft", DEFAULTS, argv, __doc__)
+    cfg = run.config
+    have_torch = cfg["torch"] and _torch_frft() is not None
+    if cfg["block_sweep"]:
+        sweep = [r for n in cfg["sizes"] for r in block_sweep(n, cfg["repeats"], common.log)]
+        run.write_json("bench_frft_blocks.json", dict(rows=sweep, meta=run.metadata()))
         return sweep
-    res = dict(meta=_meta(args, have_torch), rows=[])
-    if args.rows_to is not None or len(args.sizes) == 1:
-        for n in args.sizes:
-            res["rows"] += bench_jax(n, args.alpha, args.methods, args.dense_max, args.repeats,
-                                     print)  # fmt: skip
-            if have_torch and n <= args.torch_max:
-                res["rows"] += bench_torch(n, args.alpha, args.repeats, print)
-        if args.rows_to is not None:  # a child of the run below: rows only
-            args.rows_to.write_text(json.dumps(res["rows"]))
+    res = dict(meta=_meta(run, have_torch), rows=[])
+    if cfg["rows_only"] or not cfg["isolate"] or len(cfg["sizes"]) == 1:
+        for n in cfg["sizes"]:
+            res["rows"] += bench_jax(n, cfg["alpha"], cfg["methods"], cfg["dense_max"],
+                                     cfg["repeats"], common.log)  # fmt: skip
+            if have_torch and n <= cfg["torch_max"]:
+                res["rows"] += bench_torch(n, cfg["alpha"], cfg["repeats"], common.log)
+        if cfg["rows_only"]:  # a child of the run below: rows only
+            run.write_json("rows.json", res["rows"])
             return res
     else:
-        res["rows"] = _isolated(argv, args.sizes)
-    res["meta"]["load_average_end"] = os.getloadavg()[0]
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "bench_frft.json").write_text(json.dumps(res, indent=1) + "\n")
-    (args.out / "bench_frft.md").write_text(_markdown(res))
-    print(_markdown(res))
+        res["rows"] = _isolated(run)
+    res["meta"]["load_average_end"] = common.load_average()
+    run.write_json("bench_frft.json", res)
+    run.write_markdown("bench_frft.md", _markdown(res))
+    common.log(_markdown(res))
     return res
 
 

@@ -6,45 +6,33 @@ float32 / FalsePosition(4) float64) and with the tuned lens, forward wall time (
 `repeat` after one compile, same process, interleaved) and the largest image-position
 difference from a float64 Bisection(60) reference on rays valid in both.
 
-    python experiments/bench_tuned.py [--grid 512] [--repeat 5] [--out figures]
+    python experiments/bench_tuned.py [configs/experiments/bench_tuned.yaml] [--out DIR]
 
-Writes `bench_tuned.json` and `bench_tuned.md`.
+Writes `bench_tuned.json` and `bench_tuned.md` into `out_dir` (`grid`, `repeat` and the
+lenses from the config).
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import pathlib
 import time
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
+import common
+
+DEFAULTS = dict(lenses="aspheric", grid=512, repeat=5, x64=True)
 
 
 def _best(fn, repeat):
-    import jax
-
-    jax.block_until_ready(fn())
-    out = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        jax.block_until_ready(fn())
-        out.append(time.perf_counter() - t)
-    return min(out)
+    return common.timed(fn, repeat)[0].min_s
 
 
-def run(grid: int, repeat: int):
-
-    import jax
-
-    jax.config.update("jax_enable_x64", True)
+def run(lenses, grid: int, repeat: int):
     import jax.numpy as jnp
     import numpy as np
 
     import jaxbokeh as jb
 
     rows = []
-    for path in sorted((ROOT / "configs" / "lenses").glob("*.yaml")):
+    for path in map(common.lens_file, common.lens_names(lenses)):
         ref_lens = jb.load_lens(path, jnp.float64)
         if not bool(ref_lens.aspheric.any()):
             continue
@@ -75,19 +63,15 @@ def run(grid: int, repeat: int):
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--grid", type=int, default=512)
-    ap.add_argument("--repeat", type=int, default=5)
-    ap.add_argument("--out", default=str(ROOT / "figures"))
-    args = ap.parse_args(argv)
-    rows = run(args.grid, args.repeat)
-    out = pathlib.Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "bench_tuned.json").write_text(json.dumps({"grid": args.grid, "rows": rows}, indent=2))
+    run_ = common.start("bench_tuned", DEFAULTS, argv, __doc__)
+    cfg = run_.config
+    rows = run(cfg["lenses"], cfg["grid"], cfg["repeat"])
+    run_.write_json("bench_tuned.json", {"grid": cfg["grid"], "rows": rows,
+                                         "meta": run_.metadata(config=cfg)})  # fmt: skip
     lines = [
         "# Tuned iteration counts vs fixed defaults",
         "",
-        f"{args.grid}^2 collimated rays at 10 deg, forward trace, best of {args.repeat}, one "
+        f"{cfg['grid']}^2 collimated rays at 10 deg, forward trace, best of {cfg['repeat']}, one "
         "CPU device; error: max |image position - float64 Bisection(60) reference| (mm) over "
         "rays valid in both; tuned for 4e-6 mm at the image.",
         "",
@@ -103,7 +87,7 @@ def main(argv=None) -> int:
             f"{r['tuned_max_err_mm']:.1e} | {r['default_valid']} / {r['tuned_valid']} / "
             f"{r['reference_valid']} |"
         )
-    (out / "bench_tuned.md").write_text("\n".join(lines) + "\n")
+    run_.write_markdown("bench_tuned.md", lines)
     return 0
 
 

@@ -2,42 +2,25 @@
 index evaluated once per trace) against spectral rays (one wavelength per ray, catalog
 formula or n_d/V_d model evaluated per ray and surface), same rays, same lens.
 
-    python experiments/bench_wavelengths.py [--grid 512] [--repeat 5] [--out figures]
+    python experiments/bench_wavelengths.py [configs/experiments/bench_wavelengths.yaml]
 
 For each lens: forward and value-and-grad (loss: sum of image y of valid rays) wall times,
 best of `repeat` after one compile, float32, on this machine's CPU devices. Writes
-`bench_wavelengths.json` and `bench_wavelengths.md`.
+`bench_wavelengths.json` and `bench_wavelengths.md` into `out_dir` (or --out DIR).
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import pathlib
-import platform
-import time
+import common
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
-LENSES = (
-    "sony_fe55_f1.8_za_US20150092100_ex1",  # 8 catalog glasses (HOYA)
-    "canon_rf50_f1.2L_US20190265441_ex2",  # OHARA catalog + two nd/vd-model glasses
-    "nikon_z14-30_f4_JP2019008031_ex1",  # nd/vd model only
-)
+DEFAULTS = dict(lenses=common.REQUIRED, grid=512, repeat=5, cpu_devices=0)
 
 
 def _best(fn, repeat):
-    import jax
-
-    jax.block_until_ready(fn())
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        jax.block_until_ready(fn())
-        times.append(time.perf_counter() - t)
-    return min(times)
+    return common.timed(fn, repeat)[0].min_s
 
 
-def run(grid: int, repeat: int):
+def run(lenses, grid: int, repeat: int):
 
     import equinox as eqx
     import jax
@@ -47,8 +30,8 @@ def run(grid: int, repeat: int):
     import jaxbokeh as jb
 
     rows = []
-    for name in LENSES:
-        lens = jb.load_lens(ROOT / "configs" / "lenses" / f"{name}.yaml")
+    for name in lenses:
+        lens = jb.load_lens(common.lens_file(name))
         base = jb.collimated_grid(lens, grid, 10.0)
         waves = jnp.asarray(np.resize([450.0, 550.0, 650.0], base.count), jnp.float32)
         cases = {
@@ -78,27 +61,18 @@ def run(grid: int, repeat: int):
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--grid", type=int, default=512)
-    ap.add_argument("--repeat", type=int, default=5)
-    ap.add_argument("--out", default=str(ROOT / "figures"))
-    args = ap.parse_args(argv)
-    import jaxbokeh as jb
-
-    jb.use_cpu_cores()
-    import jax
-
-    rows = run(args.grid, args.repeat)
-    out = pathlib.Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    meta = {"grid": args.grid, "devices": [str(d) for d in jax.devices()],
-            "machine": platform.processor() or platform.machine(), "rows": rows}  # fmt: skip
-    (out / "bench_wavelengths.json").write_text(json.dumps(meta, indent=2))
+    run_ = common.start("bench_wavelengths", DEFAULTS, argv, __doc__)
+    cfg = run_.config
+    rows = run(cfg["lenses"], cfg["grid"], cfg["repeat"])
+    meta = run_.metadata(config=cfg)
+    run_.write_json("bench_wavelengths.json", {"grid": cfg["grid"], "devices": meta["devices"],
+                                               "machine": meta["cpu"], "rows": rows,
+                                               "meta": meta})  # fmt: skip
     lines = [
         "# Monochromatic vs per-ray wavelengths (float32)",
         "",
-        f"{args.grid}^2 collimated rays at 10 deg, best of {args.repeat}, "
-        f"{len(meta['devices'])} CPU device(s).",
+        f"{cfg['grid']}^2 collimated rays at 10 deg, best of {cfg['repeat']}, "
+        f"{len(meta['devices'])} CPU device(s), load average {meta['load_avg'][0]:.1f}.",
         "",
         "| lens | rays | catalog media | forward ms | M ray-surf/s | value-and-grad ms |",
         "|---|---|---|---|---|---|",
@@ -108,7 +82,7 @@ def main(argv=None) -> int:
             f"| {r['lens']} | {r['rays']} | {r['catalog_media']} | {r['forward_s'] * 1e3:.1f} | "
             f"{r['forward_M_ray_surfaces_per_s']:.1f} | {r['value_and_grad_s'] * 1e3:.1f} |"
         )
-    (out / "bench_wavelengths.md").write_text("\n".join(lines) + "\n")
+    run_.write_markdown("bench_wavelengths.md", lines)
     return 0
 
 

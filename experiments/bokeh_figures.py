@@ -3,25 +3,23 @@
 For each lens: the lens drawing with meridional ray fans at the on-axis and the oblique
 field (focused as in the render config), the on-axis bokeh texture and the oblique one
 (grayscale, each normalised to its 99.9th percentile, axes in mm on the sensor), rendered
-from `configs/bokeh/<lens>_{on_axis,oblique}.yaml` at `--rays`^2 rays.
+from `configs/bokeh/<lens>_{on_axis,oblique}.yaml` (`jaxbokeh.load_scene`,
+`jaxbokeh.render_scene`) at `rays`^2 rays.
 
-    python experiments/bokeh_figures.py [--rays 512] [--lenses sony_fe55 ...] [--out figures]
+    python experiments/bokeh_figures.py [configs/experiments/bokeh_figures.yaml] [--out DIR]
 
 Writes `bokeh_<lens>.png` per lens, `bokeh_overview.png` (2 rows x 4: on axis, oblique)
-and `bokeh_figures.json` (per render: rays passed, flux, seconds, sensor).
+and `bokeh_figures.json` (per render: rays passed, flux, seconds, sensor) into `out_dir`.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import os
 import pathlib
-import platform
 import time
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
-LENSES = ("sony_fe55", "canon_rf50", "pentax_dfa50", "canon_rf24")
+import common
+
+DEFAULTS = dict(lenses=["sony_fe55", "canon_rf50", "pentax_dfa50", "canon_rf24"], rays=512)
 KINDS = ("on_axis", "oblique")
 
 
@@ -33,7 +31,7 @@ def _pretty_name(path: pathlib.Path, fallback: str) -> str:
     return fallback
 
 
-def _passed(setup, n: int) -> int:
+def _passed(scene, n: int) -> int:
     """Rays of the n x n entrance grid that pass the lens and the stop aperture."""
     import jax.numpy as jnp
     import numpy as np
@@ -41,8 +39,9 @@ def _passed(setup, n: int) -> int:
     import jaxbokeh as jb
     from jaxbokeh.render import entrance_grid
 
-    grid = entrance_grid(setup.light, setup.window, n, setup.probe.z_plane,
-                         setup.config.wavelength_nm, setup.lens.dtype)  # fmt: skip
+    lens = scene.focused_lens()
+    grid = entrance_grid(scene.light.point_light(), scene.window, n, scene.z_plane,
+                         scene.wavelength_nm, lens.dtype)  # fmt: skip
     total = 0
     rows = max(1, (1 << 18) // n)
     o = grid.rays.origins.reshape(n, n, 3)
@@ -50,48 +49,45 @@ def _passed(setup, n: int) -> int:
     for a in range(0, n, rows):
         rays = type(grid.rays)(o[a : a + rows].reshape(-1, 3), d[a : a + rows].reshape(-1, 3),
                                grid.rays.wavelength)  # fmt: skip
-        res = jb.trace(setup.lens, rays, setup.solver, aperture=setup.aperture)
+        res = jb.trace(lens, rays, scene.solver, aperture=scene.aperture)
         total += int(np.asarray(jnp.sum(res.valid)))
     return total
 
 
 def render_all(lenses, rays: int):
-
     import numpy as np
 
-    from jaxbokeh.io._render_config import load_render_config
-    from jaxbokeh.io._render_run import render_config, setup_render
+    import jaxbokeh as jb
 
     out = {}
     for lens_key in lenses:
         for kind in KINDS:
-            path = ROOT / "configs" / "bokeh" / f"{lens_key}_{kind}.yaml"
-            cfg = load_render_config(path, rays=rays)
+            path = common.BOKEH_DIR / f"{lens_key}_{kind}.yaml"
             t0 = time.perf_counter()
-            setup = setup_render(cfg)
+            scene = jb.load_scene(path, rays=rays)
             t_setup = time.perf_counter() - t0
-            image, seconds = render_config(setup, rays=rays, progress=False)
-            passed = _passed(setup, rays)
+            image, _, seconds = common.render(scene)
+            passed = _passed(scene, rays)
             flux = float(np.sum(image, dtype=np.float64))
+            ap = scene.to_config()["aperture"]
             row = dict(
-                config=str(path.relative_to(ROOT)),
-                name=_pretty_name(path, setup.lens.name),
-                field_deg=cfg.light.get("field_deg"),
-                aperture=cfg.aperture["shape"]
-                + (f" {cfg.aperture['blades']} blades" if "blades" in cfg.aperture else ""),
+                config=str(path.relative_to(common.ROOT)),
+                name=_pretty_name(path, scene.lens.name),
+                field_deg=None if scene.light.field_deg is None else float(scene.light.field_deg),
+                aperture=ap["shape"] + (f" {ap['blades']} blades" if "blades" in ap else ""),
                 rays=rays * rays,
                 passed=passed,
                 flux=flux,
                 setup_s=t_setup,
                 render_s=seconds,
-                sensor_pixels=list(setup.sensor.shape),
-                sensor_extent_mm=list(setup.sensor.extent()),
-                image_distance_mm=float(setup.lens.thickness[-1]),
+                sensor_pixels=list(scene.sensor.shape),
+                sensor_extent_mm=list(scene.sensor.extent()),
+                image_distance_mm=float(scene.focused_lens().thickness[-1]),
             )
-            print(f"{lens_key:13s} {kind:8s} field {row['field_deg']:4.1f} deg: passed "
-                  f"{passed:8d}/{rays * rays} ({passed / rays**2:6.1%}), flux {flux:.4e}, "
-                  f"render {seconds:6.2f} s (setup {t_setup:.2f} s)", flush=True)  # fmt: skip
-            out[(lens_key, kind)] = (setup, image, row)
+            common.log(f"{lens_key:13s} {kind:8s} field {row['field_deg']:4.1f} deg: passed "
+                       f"{passed:8d}/{rays * rays} ({passed / rays**2:6.1%}), flux {flux:.4e}, "
+                       f"render {seconds:6.2f} s (setup {t_setup:.2f} s)")  # fmt: skip
+            out[(lens_key, kind)] = (scene, image, row)
     return out
 
 
@@ -117,16 +113,17 @@ def _title(row, kind):
 def lens_png(renders, lens_key, path):
     from matplotlib.figure import Figure
 
-    from jaxbokeh.io._plot import draw_lens
+    from jaxbokeh.io._plot import draw_lens  # not in jaxbokeh.io yet (issue 14)
 
-    setup, _, row0 = renders[(lens_key, "on_axis")]
+    scene, _, row0 = renders[(lens_key, "on_axis")]
     row1 = renders[(lens_key, "oblique")][2]
     fig = Figure(figsize=(15, 4.6))
     gs = fig.add_gridspec(1, 3, width_ratios=[1.9, 1, 1])
     ax = fig.add_subplot(gs[0])
     fields = (0.0, float(row1["field_deg"]))
-    draw_lens(ax, setup.lens, fields, n_rays=11, wavelength_nm=setup.config.wavelength_nm)
-    focus_mm = setup.config.focus["object_distance_mm"]
+    draw_lens(ax, scene.focused_lens(), fields, n_rays=11,
+              wavelength_nm=float(scene.wavelength_nm))  # fmt: skip
+    focus_mm = scene.focus.object_distance_mm
     ax.set_title(f"focused at {focus_mm:g} mm; fans at {fields[0]:g} and {fields[1]:g} deg "
                  "(light at infinity)", fontsize=9)  # fmt: skip
     ax.tick_params(labelsize=7)
@@ -146,38 +143,29 @@ def overview_png(renders, lenses, path):
     fig = Figure(figsize=(4 * len(lenses), 8.4))
     for j, lens_key in enumerate(lenses):
         for i, kind in enumerate(KINDS):
-            setup, image, row = renders[(lens_key, kind)]
+            scene, image, row = renders[(lens_key, kind)]
             ax = fig.add_subplot(2, len(lenses), i * len(lenses) + j + 1)
             name = row["name"].split(" (")[0]
-            _show(ax, image, setup.sensor, f"{name}\n{_title(row, kind).splitlines()[0]}")
+            _show(ax, image, scene.sensor, f"{name}\n{_title(row, kind).splitlines()[0]}")
     fig.suptitle("Bokeh textures (grayscale, each normalised to its 99.9th percentile)")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--rays", type=int, default=512, help="entrance grid side (rays^2 rays)")
-    ap.add_argument("--lenses", nargs="+", default=list(LENSES), choices=LENSES)
-    ap.add_argument("--out", default=str(ROOT / "figures"))
-    args = ap.parse_args(argv)
-    import jax
-
-    renders = render_all(args.lenses, args.rays)
-    out = pathlib.Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    for lens_key in args.lenses:
-        path = out / f"bokeh_{lens_key}.png"
+    run = common.start("bokeh_figures", DEFAULTS, argv, __doc__)
+    cfg = run.config
+    renders = render_all(cfg["lenses"], cfg["rays"])
+    run.out_dir.mkdir(parents=True, exist_ok=True)
+    for lens_key in cfg["lenses"]:
+        path = run.path(f"bokeh_{lens_key}.png")
         lens_png(renders, lens_key, path)
-        print(f"wrote {path}")
-    overview_png(renders, args.lenses, out / "bokeh_overview.png")
-    print(f"wrote {out / 'bokeh_overview.png'}")
-    machine = dict(platform=platform.platform(), cpus=os.cpu_count(),
-                   jax=jax.__version__, device=str(jax.devices()[0]))  # fmt: skip
+        common.log(f"wrote {path}")
+    overview_png(renders, cfg["lenses"], run.path("bokeh_overview.png"))
+    common.log(f"wrote {run.path('bokeh_overview.png')}")
     rows = [dict(lens=k, kind=kind, **renders[(k, kind)][2]) for (k, kind) in renders]
-    (out / "bokeh_figures.json").write_text(
-        json.dumps({"rays": args.rays, "machine": machine, "renders": rows}, indent=2) + "\n"
-    )
+    run.write_json("bokeh_figures.json", {"rays": cfg["rays"], "meta": run.metadata(),
+                                          "renders": rows})  # fmt: skip
     return 0
 
 

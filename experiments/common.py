@@ -86,6 +86,16 @@ def load_config(path, defaults: Mapping, blocks: Iterable[str] = ()) -> dict:
     return cfg
 
 
+def check_block(data, defaults: Mapping, where: str, source) -> dict:
+    """One block of a config (a list entry, a nested mapping) over `defaults`, checked as
+    `load_config` checks the top level; raise `ConfigError`."""
+    problems: list[str] = []
+    out = _check(data, defaults, f"{where}.", problems)
+    if problems:
+        raise ConfigError(str(source), problems)
+    return out
+
+
 # ---- timing -------------------------------------------------------------------------------
 
 
@@ -339,6 +349,19 @@ def stress_prescriptions(spec) -> dict:
     import jaxbokeh as jb
 
     return {n: jb.load_prescription(STRESS_DIR / f"{n}.yaml") for n in spec["lenses"]}
+
+
+def render(scene, rays: int | None = None):
+    """`jaxbokeh.render_scene` timed: (image as a NumPy array, RenderInfo, seconds)."""
+    import jax
+    import numpy as np
+
+    import jaxbokeh as jb
+
+    t0 = time.perf_counter()
+    image, info = jb.render_scene(scene, rays)
+    image = np.asarray(jax.block_until_ready(image))
+    return image, info, time.perf_counter() - t0
 
 
 def log(line: str = "") -> None:

@@ -17,26 +17,22 @@ the issue's goals (<= 1e-5 complex64, <= 1e-10 complex128). Also: order 1 agains
 centred unitary DFT, frft2 against frft along both axes, and d/da of a real loss against a
 central difference (complex128, step 1e-5) and the closed form's d/da at every order.
 
-    python experiments/frft_acceptance.py [--sizes 256 1024] [--alphas 0.1 0.15 ...]
-                                          [--seed 2026] [--out figures]
+    python experiments/frft_acceptance.py [configs/experiments/frft_acceptance.yaml]
 
-Writes `frft_acceptance.json` and `frft_acceptance.md`; exit status 1 when a goal fails.
+Writes `frft_acceptance.json` and `frft_acceptance.md` into `out_dir` (or --out DIR); exit
+status 1 when a goal fails.
 Takes about a minute on the 2-core CPU.
 """
 
 from __future__ import annotations
 
-import argparse
-import datetime
-import json
-import pathlib
-import platform
 import sys
 
+import common
 import numpy as np
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
-ALPHAS = (0.1, 0.15, 0.2, 0.5, 1.3, -0.15)
+DEFAULTS = dict(sizes=[256, 1024], alphas=[0.1, 0.15, 0.2, 0.5, 1.3, -0.15], seed=2026,
+                x64=True)  # fmt: skip
 GOALS = {"complex64": 1e-5, "complex128": 1e-10}
 
 
@@ -165,16 +161,14 @@ def check(sizes, alphas, seed) -> tuple[list[dict], list[dict]]:
     return rows, extras
 
 
-def write(rows, extras, meta, out: pathlib.Path):
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "frft_acceptance.json").write_text(
-        json.dumps(dict(meta=meta, rows=rows, extras=extras), indent=1)
-    )
+def write(rows, extras, meta, run):
+    run.write_json("frft_acceptance.json", dict(meta=meta, rows=rows, extras=extras))
     fams = list(rows[0]["errors"])
     lines = [
         "# jaxbokeh FrFT acceptance on held-out closed forms (experiments/frft_acceptance.py)",
         "",
-        f"{meta['date']}; jax {meta['jax']} on {meta['device']}; seed {meta['seed']}. Worst "
+        f"{meta['date_utc']}; jax {meta['jax']} on {meta['devices'][0]}; seed {meta['seed']}; "
+        f"commit {meta['git_commit']}. Worst "
         "relative L2 error over the random cases of each family (method `chirp`, the "
         "default); goals 1e-5 (complex64), 1e-10 (complex128).",
         "",
@@ -189,28 +183,18 @@ def write(rows, extras, meta, out: pathlib.Path):
     for e in extras:
         lines.append(f"| {e['n']} | {e['dtype']} | {e['check']} | {e['value']:.2e} | "
                      f"{'yes' if e['ok'] else '**no**'} |")  # fmt: skip
-    (out / "frft_acceptance.md").write_text("\n".join(lines) + "\n")
+    return run.write_markdown("frft_acceptance.md", lines)
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--sizes", type=int, nargs="+", default=[256, 1024])
-    p.add_argument("--alphas", type=float, nargs="+", default=list(ALPHAS))
-    p.add_argument("--seed", type=int, default=2026)
-    p.add_argument("--out", type=pathlib.Path, default=ROOT / "figures")
-    args = p.parse_args(argv)
-
-    import jax
-
-    jax.config.update("jax_enable_x64", True)  # float64 references and the complex128 path
-    rows, extras = check(args.sizes, args.alphas, args.seed)
-    meta = dict(date=datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-                jax=jax.__version__, device=str(jax.devices()[0]), seed=args.seed,
-                machine=platform.machine(), sizes=args.sizes, alphas=args.alphas)  # fmt: skip
-    write(rows, extras, meta, args.out)
+    run = common.start("frft_acceptance", DEFAULTS, argv, __doc__)
+    cfg = run.config
+    rows, extras = check(cfg["sizes"], cfg["alphas"], cfg["seed"])
+    meta = run.metadata(seed=cfg["seed"], sizes=cfg["sizes"], alphas=cfg["alphas"])
+    md = write(rows, extras, meta, run)
     failed = [r for r in rows if not r["ok"]] + [e for e in extras if not e["ok"]]
-    print(f"{len(rows) + len(extras) - len(failed)} of {len(rows) + len(extras)} checks pass;"
-          f" wrote {args.out / 'frft_acceptance.md'}")  # fmt: skip
+    common.log(f"{len(rows) + len(extras) - len(failed)} of {len(rows) + len(extras)} checks "
+               f"pass; wrote {md}")  # fmt: skip
     return 1 if failed else 0
 
 

@@ -1,37 +1,35 @@
 """FrFT figures: the paper's Figure 7 (an aperture as the order goes 0 -> 1) and bokeh with
 Fresnel-ringing edges (thesis Sec. 5.2).
 
-(a) A hexagonal aperture (amplitude = sqrt of its 4x4-supersampled coverage, 512^2 grid,
-    circumradius 48 px) through `frft2` at alpha = 0, 0.05, 0.1, 0.15, 0.2, 0.5, 1:
+(a) A hexagonal aperture (amplitude = sqrt of its 4x4-supersampled coverage, `grid`^2
+    grid, `circumradius_px` 48) through `frft2` at alpha = 0, 0.05, 0.1, 0.15, 0.2, 0.5, 1:
     intensity |F^alpha|^2, each normalised to its maximum, with the centre-row profiles.
     No 1/cos rescale here (the pure transform, as in the thesis; at alpha = 1 it would
     diverge).
-(b) The Canon RF 50 mm on-axis bokeh texture (`configs/bokeh/canon_rf50_on_axis.yaml`,
-    `--rays`^2 rays) through `jaxbokeh.fourier.ringing` with the order from
-    `fresnel_alpha` (blur diameter measured on the texture, the paraxial working f-number,
-    the exit-pupil correction, the config's wavelength) and with the thesis's hand-picked
-    0.15, side by side with the plain texture, plus the centre-row profile and a zoom on
-    the edge.
+(b) The Canon RF 50 mm on-axis bokeh texture (the scene of
+    `configs/bokeh/canon_rf50_on_axis.yaml`, `rays`^2 rays) through
+    `jaxbokeh.fourier.ringing` with the order from `fresnel_alpha` (blur diameter measured
+    on the texture, the paraxial working f-number, the exit-pupil correction, the config's
+    wavelength) and with the thesis's hand-picked 0.15, side by side with the plain
+    texture, plus the centre-row profile and a zoom on the edge.
 
-    python experiments/frft_figures.py [--rays 256] [--out figures]
+    python experiments/frft_figures.py [configs/experiments/frft_figures.yaml] [--out DIR]
 
-Writes `frft_aperture_sequence.png`, `frft_bokeh.png` and `frft_figures.json`.
+Writes `frft_aperture_sequence.png`, `frft_bokeh.png` and `frft_figures.json` into
+`out_dir`.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
-import os
 import pathlib
-import platform
 import time
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
-CONFIG = ROOT / "configs" / "bokeh" / "canon_rf50_on_axis.yaml"
-SEQUENCE = (0.0, 0.05, 0.1, 0.15, 0.2, 0.5, 1.0)
-HAND_ALPHA = 0.15
+import common
+
+DEFAULTS = dict(scene="configs/bokeh/canon_rf50_on_axis.yaml", rays=256,
+                sequence=[0.0, 0.05, 0.1, 0.15, 0.2, 0.5, 1.0], hand_alpha=0.15, grid=512,
+                circumradius_px=48.0)  # fmt: skip
 
 
 def hexagon(n: int, radius: float, supersample: int = 4, rotation_deg: float = 90.0):
@@ -49,7 +47,7 @@ def hexagon(n: int, radius: float, supersample: int = 4, rotation_deg: float = 9
     return inside.reshape(n, s, n, s).mean(axis=(1, 3))
 
 
-def aperture_sequence(path: pathlib.Path, n: int = 512, radius: float = 48.0) -> dict:
+def aperture_sequence(path: pathlib.Path, sequence, n: int = 512, radius: float = 48.0) -> dict:
     import jax.numpy as jnp
     import numpy as np
     from matplotlib.figure import Figure
@@ -57,11 +55,12 @@ def aperture_sequence(path: pathlib.Path, n: int = 512, radius: float = 48.0) ->
     from jaxbokeh.fourier import frft2
 
     amp = jnp.asarray(np.sqrt(hexagon(n, radius)))
-    images = [np.abs(np.asarray(frft2(amp, a))) ** 2 for a in SEQUENCE]
-    crop = slice(n // 2 - 96, n // 2 + 96)
-    fig = Figure(figsize=(2.3 * len(SEQUENCE), 5.0))
-    axes = fig.subplots(2, len(SEQUENCE), gridspec_kw=dict(height_ratios=[1.0, 0.55]))
-    for k, (a, img) in enumerate(zip(SEQUENCE, images, strict=True)):
+    images = [np.abs(np.asarray(frft2(amp, a))) ** 2 for a in sequence]
+    half = min(96, n // 2)
+    crop = slice(n // 2 - half, n // 2 + half)
+    fig = Figure(figsize=(2.3 * len(sequence), 5.0))
+    axes = fig.subplots(2, len(sequence), gridspec_kw=dict(height_ratios=[1.0, 0.55]))
+    for k, (a, img) in enumerate(zip(sequence, images, strict=True)):
         img = img / img.max()
         axes[0, k].imshow(np.sqrt(img[crop, crop]), cmap="inferno", vmin=0, vmax=1)
         axes[0, k].set_title(f"$\\alpha$ = {a:g}", fontsize=10)
@@ -80,40 +79,31 @@ def aperture_sequence(path: pathlib.Path, n: int = 512, radius: float = 48.0) ->
     fig.tight_layout(rect=(0, 0, 1, 0.95))
     fig.savefig(path, dpi=110)
     peaks = [float(img.max() / images[0].max()) for img in images]
-    return dict(grid=n, circumradius_px=radius, alphas=list(SEQUENCE), peak_over_alpha0=peaks)
+    return dict(grid=n, circumradius_px=radius, alphas=list(sequence), peak_over_alpha0=peaks)
 
 
-def _blur_diameter(image, pitch: float) -> float:
-    """Equal-area diameter (mm) of the texture's disc: pixels above 10 % of its 99th
-    percentile."""
-    import numpy as np
+def render_texture(config, rays: int):
+    import jaxbokeh as jb
 
-    level = 0.1 * np.percentile(image[image > 0], 99)
-    return 2 * math.sqrt(np.count_nonzero(image > level) / math.pi) * pitch
-
-
-def render_texture(rays: int):
-
-    from jaxbokeh.io._render_config import load_render_config
-    from jaxbokeh.io._render_run import render_config, setup_render
-
-    cfg = load_render_config(CONFIG, rays=rays)
-    setup = setup_render(cfg)
-    image, seconds = render_config(setup, progress=False)
-    return setup, image, seconds
+    scene = jb.load_scene(common.ROOT / config, rays=rays)
+    image, _, seconds = common.render(scene)
+    return scene, image, seconds
 
 
-def order_for(setup, image) -> dict:
-    """The Fresnel order of the texture: D measured, N# and P paraxial (light at infinity)."""
+def order_for(scene, image) -> dict:
+    """The Fresnel order of the texture: D measured (`jaxbokeh.scene.blur_diameter`), N#
+    and P paraxial (light at infinity)."""
     from jaxbokeh.fourier import fresnel_alpha, fresnel_distance, fresnel_number
     from jaxbokeh.lens import paraxial
+    from jaxbokeh.scene import blur_diameter
 
-    lam = setup.config.wavelength_nm
-    px = paraxial(setup.lens, lam)
+    lam = float(scene.wavelength_nm)
+    lens = scene.focused_lens()
+    px = paraxial(lens, lam)
     fno, xpd, bfl = float(px.working_fno), float(px.xpd), float(px.bfl)
-    defocus = float(setup.lens.thickness[-1]) - bfl  # sensor behind the infinity focus
-    pitch, n = float(setup.sensor.pitch), int(setup.sensor.shape[-1])
-    d = _blur_diameter(image, pitch)
+    defocus = float(lens.thickness[-1]) - bfl  # sensor behind the infinity focus
+    pitch, n = float(scene.sensor.pitch), int(scene.sensor.shape[-1])
+    d = float(blur_diameter(image, pitch))
     kw = dict(pupil_diameter_mm=xpd, behind_focus=defocus > 0)
     alpha = float(fresnel_alpha(d, fno, lam, n, pitch, **kw))
     return dict(
@@ -127,7 +117,7 @@ def order_for(setup, image) -> dict:
     )  # fmt: skip
 
 
-def bokeh_figure(path: pathlib.Path, setup, image, orders: dict) -> dict:
+def bokeh_figure(path: pathlib.Path, scene, image, orders: dict, hand_alpha: float) -> dict:
     import jax.numpy as jnp
     import numpy as np
     from matplotlib.figure import Figure
@@ -135,7 +125,7 @@ def bokeh_figure(path: pathlib.Path, setup, image, orders: dict) -> dict:
     from jaxbokeh.fourier import ringing
 
     tex = jnp.asarray(image)
-    alphas = {"fresnel_alpha": orders["alpha"], "hand-picked": HAND_ALPHA}
+    alphas = {"fresnel_alpha": orders["alpha"], "hand-picked": hand_alpha}
     outs, rows = {}, {}
     for name, a in alphas.items():
         t0 = time.perf_counter()
@@ -154,7 +144,7 @@ def bokeh_figure(path: pathlib.Path, setup, image, orders: dict) -> dict:
     panels = [("plain texture", image)] + [
         (f"ringing, {k} $\\alpha$ = {v:.3f}", outs[k]) for k, v in alphas.items()
     ]
-    ext = setup.sensor.extent()
+    ext = scene.sensor.extent()
     h, w = image.shape
     row = h // 2
     for k, (title, img) in enumerate(panels):
@@ -196,35 +186,28 @@ def bokeh_figure(path: pathlib.Path, setup, image, orders: dict) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--rays", type=int, default=256, help="entrance grid side (rays^2 rays)")
-    ap.add_argument("--out", default=str(ROOT / "figures"))
-    args = ap.parse_args(argv)
-    import jax
-
-    out = pathlib.Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    seq = aperture_sequence(out / "frft_aperture_sequence.png")
-    print(f"wrote {out / 'frft_aperture_sequence.png'}")
-    setup, image, seconds = render_texture(args.rays)
-    orders = order_for(setup, image)
-    print(f"render {seconds:.2f} s; blur {orders['measured_blur_mm']:.4f} mm measured, "
-          f"{orders['paraxial_blur_mm']:.4f} mm paraxial; N# {orders['working_fno']:.3f}; "
-          f"z {orders['fresnel_distance_mm']:.4f} mm; N_F {orders['fresnel_number']:.1f}; "
-          f"fresnel_alpha = {orders['alpha']:.4f} "
-          f"({orders['alpha_without_pupil_term']:.4f} without the D/P term)")  # fmt: skip
-    rows = bokeh_figure(out / "frft_bokeh.png", setup, image, orders)
+    run = common.start("frft_figures", DEFAULTS, argv, __doc__)
+    cfg = run.config
+    run.out_dir.mkdir(parents=True, exist_ok=True)
+    seq = aperture_sequence(run.path("frft_aperture_sequence.png"), cfg["sequence"],
+                            cfg["grid"], cfg["circumradius_px"])  # fmt: skip
+    common.log(f"wrote {run.path('frft_aperture_sequence.png')}")
+    scene, image, seconds = render_texture(cfg["scene"], cfg["rays"])
+    orders = order_for(scene, image)
+    common.log(f"render {seconds:.2f} s; blur {orders['measured_blur_mm']:.4f} mm measured, "
+               f"{orders['paraxial_blur_mm']:.4f} mm paraxial; N# {orders['working_fno']:.3f}; "
+               f"z {orders['fresnel_distance_mm']:.4f} mm; N_F {orders['fresnel_number']:.1f}; "
+               f"fresnel_alpha = {orders['alpha']:.4f} "
+               f"({orders['alpha_without_pupil_term']:.4f} without the D/P term)")  # fmt: skip
+    rows = bokeh_figure(run.path("frft_bokeh.png"), scene, image, orders, cfg["hand_alpha"])
     for name, r in rows.items():
-        print(f"ringing ({name}, alpha {r['alpha']:.4f}): energy ratio {r['energy_ratio']:.8f}, "
-              f"peak/plain {r['peak_over_plain']:.3f}, {r['seconds'] * 1e3:.0f} ms "
-              f"(first call {r['seconds_first']:.2f} s)")  # fmt: skip
-    print(f"wrote {out / 'frft_bokeh.png'}")
-    machine = dict(platform=platform.platform(), cpus=os.cpu_count(),
-                   jax=jax.__version__, device=str(jax.devices()[0]))  # fmt: skip
-    summary = dict(config=str(CONFIG.relative_to(ROOT)), rays=args.rays,
-                   render_seconds=seconds, order=orders, ringing=rows,
-                   aperture_sequence=seq, machine=machine)  # fmt: skip
-    (out / "frft_figures.json").write_text(json.dumps(summary, indent=2) + "\n")
+        common.log(f"ringing ({name}, alpha {r['alpha']:.4f}): energy ratio "
+                   f"{r['energy_ratio']:.8f}, peak/plain {r['peak_over_plain']:.3f}, "
+                   f"{r['seconds'] * 1e3:.0f} ms (first {r['seconds_first']:.2f} s)")  # fmt: skip
+    common.log(f"wrote {run.path('frft_bokeh.png')}")
+    summary = dict(config=cfg["scene"], rays=cfg["rays"], render_seconds=seconds, order=orders,
+                   ringing=rows, aperture_sequence=seq, meta=run.metadata())  # fmt: skip
+    run.write_json("frft_figures.json", summary)
     return 0
 
 

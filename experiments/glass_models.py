@@ -12,20 +12,17 @@ numbers by four candidate models, and each model's largest |n_model - n_catalog|
 - `cauchy3 (fitted line)`: the same with the normal line fitted here to all the catalogs;
   this is the shipped model, and the script checks that the shipped constants are the fit.
 
-    python experiments/glass_models.py [--out figures]
+    python experiments/glass_models.py [configs/experiments/glass_models.yaml] [--out DIR]
 
 Writes `glass_models.json`, `glass_models.md` and `glass_models.png` (error
-distributions and two example glasses).
+distributions and two example glasses) into `out_dir`.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import pathlib
+import common
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
-WAVES = tuple(range(400, 701, 10))
+DEFAULTS = dict(wavelengths_nm=[400, 700, 10], x64=True)  # first, last, step
 SCHOTT_LINE = (0.6438, -0.001682)
 
 
@@ -69,10 +66,7 @@ def _models(nd, vd, lam_um, line):
     return out
 
 
-def study():
-    import jax
-
-    jax.config.update("jax_enable_x64", True)
+def study(waves):
     import jax.numpy as jnp
     import numpy as np
 
@@ -89,7 +83,7 @@ def study():
     glasses = [glass_from_file(v, n, p) for v, lst in _index().items() for n, p in lst]
     glasses = [g for g in glasses if g.nd is not None and g.vd is not None]
     co = jnp.asarray([g.coefficients for g in glasses])
-    lam = np.asarray(WAVES, float)
+    lam = np.asarray(waves, float)
     truth = np.asarray(coefficient_index(co[:, None, :], jnp.asarray(lam)))
     nd = np.array([g.nd for g in glasses])
     vd = np.array([g.vd for g in glasses])
@@ -115,7 +109,7 @@ def study():
             "worst_glass": f"{glasses[i].vendor}:{glasses[i].name}",
         })  # fmt: skip
     result = {
-        "wavelengths_nm": list(WAVES),
+        "wavelengths_nm": list(waves),
         "fitted_normal_line": {"a0": line[0], "a1": line[1],
                                "rms_scatter": float(np.std(pgf - (a0 + a1 * vd)))},
         "shipped_normal_line": list(NORMAL_LINE),
@@ -161,13 +155,11 @@ def _plot(path, glasses, truth, models, worst_by, lam):
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--out", default=str(ROOT / "figures"))
-    args = ap.parse_args(argv)
-    out = pathlib.Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    result, glasses, truth, models, worst_by, lam = study()
-    (out / "glass_models.json").write_text(json.dumps(result, indent=2))
+    run = common.start("glass_models", DEFAULTS, argv, __doc__)
+    first, last, step = run.config["wavelengths_nm"]
+    result, glasses, truth, models, worst_by, lam = study(range(first, last + 1, step))
+    result["meta"] = run.metadata(config=run.config)
+    run.write_json("glass_models.json", result)
     fl = result["fitted_normal_line"]
     lines = [
         "# n_d/V_d dispersion models vs catalog glasses",
@@ -184,12 +176,9 @@ def main(argv=None) -> int:
             f"| {r['model']} | {r['median']:.2e} | {r['p90']:.2e} | {r['p99']:.2e} | "
             f"{r['max']:.2e} | {r['worst_glass']} |"
         )
-    (out / "glass_models.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
-    try:
-        _plot(out / "glass_models.png", glasses, truth, models, worst_by, lam)
-    except ImportError:
-        print("matplotlib missing: no figure (pip install -e '.[dev]')")
+    run.write_markdown("glass_models.md", lines)
+    common.log("\n".join(lines))
+    _plot(run.path("glass_models.png"), glasses, truth, models, worst_by, lam)
     return 0
 
 

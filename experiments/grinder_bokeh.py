@@ -1,29 +1,26 @@
 """Onion-ring bokeh: the four shipped lenses with the virtual grinder on their aspheres,
 each next to the plain texture and with the radial profile of their ratio.
 
-Renders `configs/bokeh/<lens>_on_axis_grinder.yaml` and the same config without its
-`grinder:` block (`dataclasses.replace(cfg, grinder=None)`: same lens, focus, light,
-aperture, sensor and entrance window) at `--rays`^2 rays (default: as configured, 1024).
+Renders the scene of `configs/bokeh/<lens>_on_axis_grinder.yaml` and the same scene without
+its grinder (`dataclasses.replace(scene, grinder=None)`: same lens, focus, light, aperture,
+sensor and entrance window) at `rays`^2 rays (null: as configured, 1024).
 
-    python experiments/grinder_bokeh.py [--rays 1024] [--lenses sony_fe55 ...] [--out figures]
+    python experiments/grinder_bokeh.py [configs/experiments/grinder_bokeh.yaml] [--out DIR]
 
 Writes `grinder_bokeh_<lens>.png` per lens (plain, ground, ratio image, radial profile of
 the ratio), `grinder_bokeh_overview.png` (plain and ground rows x 4 lenses) and
 `grinder_bokeh.json` (per lens: ground surfaces, L1 change |ground - plain| / plain flux,
-both fluxes, ratio profile modulation, seconds per render, sensor).
+both fluxes, ratio profile modulation, seconds per render, sensor) into `out_dir`.
 """
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
-import json
-import os
 import pathlib
-import platform
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
-LENSES = ("sony_fe55", "canon_rf50", "pentax_dfa50", "canon_rf24")
+import common
+
+DEFAULTS = dict(lenses=["sony_fe55", "canon_rf50", "pentax_dfa50", "canon_rf24"], rays=None)
 
 
 def _pretty_name(path: pathlib.Path, fallback: str) -> str:
@@ -52,29 +49,24 @@ def radial_profile(image, sensor, mask):
 
 
 def render_lens(key: str, rays: int | None):
-
     import numpy as np
 
-    from jaxbokeh.io._render_config import load_render_config
-    from jaxbokeh.io._render_run import render_config, setup_render
+    import jaxbokeh as jb
 
-    path = ROOT / "configs" / "bokeh" / f"{key}_on_axis_grinder.yaml"
-    cfg = load_render_config(path, rays=rays)
-    setup = setup_render(cfg)
-    plain_setup = dataclasses.replace(setup, config=dataclasses.replace(cfg, grinder=None),
-                                      grinder=None)  # fmt: skip
-    ground, t_ground = render_config(setup, progress=True)
-    plain, t_plain = render_config(plain_setup, progress=True)
+    path = common.BOKEH_DIR / f"{key}_on_axis_grinder.yaml"
+    scene = jb.load_scene(path, rays=rays)
+    ground, _, t_ground = common.render(scene)
+    plain, _, t_plain = common.render(dataclasses.replace(scene, grinder=None))
     inside = plain > 0.5 * np.median(plain[plain > 0])
     ratio = np.where(inside, ground / np.where(inside, plain, 1.0), np.nan)
-    r_mm, prof = radial_profile(np.nan_to_num(ratio, nan=0.0), setup.sensor, inside)
-    surfaces = [i for i, g in enumerate(setup.grinder) if g is not None]
+    r_mm, prof = radial_profile(np.nan_to_num(ratio, nan=0.0), scene.sensor, inside)
+    grinder = dict(scene.to_config()["grinder"], surfaces=list(scene.grinder.surfaces))
     row = dict(
         lens=key,
         name=_pretty_name(path, key),
-        config=str(path.relative_to(ROOT)),
-        rays=cfg.rays,
-        grinder=dict(cfg.grinder, surfaces=surfaces),
+        config=str(path.relative_to(common.ROOT)),
+        rays=scene.rays,
+        grinder=grinder,
         flux_plain=float(plain.sum()),
         flux_ground=float(ground.sum()),
         l1_change=float(np.abs(ground - plain).sum() / plain.sum()),
@@ -83,10 +75,10 @@ def render_lens(key: str, rays: int | None):
         ratio_profile_range=[float(prof.min()), float(prof.max())],
         seconds_ground=round(t_ground, 2),
         seconds_plain=round(t_plain, 2),
-        sensor_pixels=list(setup.sensor.shape),
-        sensor_pitch_mm=float(setup.sensor.pitch),
+        sensor_pixels=list(scene.sensor.shape),
+        sensor_pitch_mm=float(scene.sensor.pitch),
     )
-    return dict(setup=setup, plain=plain, ground=ground, ratio=ratio, profile=(r_mm, prof),
+    return dict(scene=scene, plain=plain, ground=ground, ratio=ratio, profile=(r_mm, prof),
                 row=row)  # fmt: skip
 
 
@@ -107,16 +99,16 @@ def lens_png(res, path):
     import numpy as np
     from matplotlib.figure import Figure
 
-    setup, row = res["setup"], res["row"]
+    scene, row = res["scene"], res["row"]
     fig = Figure(figsize=(17, 4.4))
     axes = fig.subplots(1, 4, gridspec_kw=dict(width_ratios=[1, 1, 1, 1.3]))
     scale = float(np.percentile(res["plain"], 99.9))  # one exposure for both textures
-    _show(axes[0], res["plain"], setup.sensor, "plain", scale)
-    _show(axes[1], res["ground"], setup.sensor,
+    _show(axes[0], res["plain"], scene.sensor, "plain", scale)
+    _show(axes[1], res["ground"], scene.sensor,
           f"ground (surfaces {row['grinder']['surfaces']}), L1 change "
           f"{row['l1_change']:.1%}", scale)  # fmt: skip
     dev = max(float(np.nanpercentile(np.abs(res["ratio"] - 1), 99.5)), 1e-6)
-    _show(axes[2], np.nan_to_num(res["ratio"], nan=1.0) - 1, setup.sensor,
+    _show(axes[2], np.nan_to_num(res["ratio"], nan=1.0) - 1, scene.sensor,
           "ground / plain - 1", 1.0, "RdBu_r", -dev, dev)  # fmt: skip
     r_mm, prof = res["profile"]
     axes[3].plot(r_mm, prof, lw=1)
@@ -142,7 +134,7 @@ def overview_png(results, path):
         name = res["row"]["name"].split(" (")[0]
         for i, kind in enumerate(("plain", "ground")):
             ax = fig.add_subplot(2, n, i * n + j + 1)
-            _show(ax, res[kind], res["setup"].sensor, f"{name}\n{kind}", scale)
+            _show(ax, res[kind], res["scene"].sensor, f"{name}\n{kind}", scale)
     fig.suptitle("Onion-ring bokeh (top: plain, bottom: virtual grinder on the aspheres; "
                  "same exposure per lens)")  # fmt: skip
     fig.tight_layout()
@@ -150,29 +142,22 @@ def overview_png(results, path):
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--rays", type=int, default=None, help="rays per side (config: 1024)")
-    parser.add_argument("--lenses", nargs="+", default=list(LENSES), choices=LENSES)
-    parser.add_argument("--out", type=pathlib.Path, default=ROOT / "figures")
-    args = parser.parse_args(argv)
-    import jax
-
-    args.out.mkdir(parents=True, exist_ok=True)
+    run = common.start("grinder_bokeh", DEFAULTS, argv, __doc__)
+    cfg = run.config
+    run.out_dir.mkdir(parents=True, exist_ok=True)
     results = []
-    for key in args.lenses:
-        res = render_lens(key, args.rays)
+    for key in cfg["lenses"]:
+        res = render_lens(key, cfg["rays"])
         row = res["row"]
-        print(f"{key}: L1 {row['l1_change']:.4f}, flux {row['flux_plain']:.4g} -> "
-              f"{row['flux_ground']:.4g}, {row['seconds_ground']} s + {row['seconds_plain']} s",
-              flush=True)  # fmt: skip
-        lens_png(res, args.out / f"grinder_bokeh_{key}.png")
+        common.log(f"{key}: L1 {row['l1_change']:.4f}, flux {row['flux_plain']:.4g} -> "
+                   f"{row['flux_ground']:.4g}, {row['seconds_ground']} s + "
+                   f"{row['seconds_plain']} s")  # fmt: skip
+        lens_png(res, run.path(f"grinder_bokeh_{key}.png"))
         results.append(res)
-    overview_png(results, args.out / "grinder_bokeh_overview.png")
-    machine = dict(platform=platform.platform(), cpus=os.cpu_count(), jax=jax.__version__,
-                   device=str(jax.devices()[0]))  # fmt: skip
-    (args.out / "grinder_bokeh.json").write_text(json.dumps(
-        {"rays": results[0]["row"]["rays"], "machine": machine,
-         "renders": [r["row"] for r in results]}, indent=2) + "\n")  # fmt: skip
+    overview_png(results, run.path("grinder_bokeh_overview.png"))
+    run.write_json("grinder_bokeh.json", {"rays": results[0]["row"]["rays"],
+                                          "meta": run.metadata(config=cfg),
+                                          "renders": [r["row"] for r in results]})  # fmt: skip
     return 0
 
 

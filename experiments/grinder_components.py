@@ -1,82 +1,74 @@
 """Which grinder component mottles the bokeh: one render per component switched off.
 
-Renders `configs/bokeh/canon_rf50_on_axis_grinder.yaml` (or `--config`) with the plain
-lens and with the grinder as configured, then with one change each: no polishing noise,
-the analytic mode instead of the texture, no rings, no dust and no noise. For each: the
+Renders the scene of `configs/bokeh/canon_rf50_on_axis_grinder.yaml` (the config's
+`scene`) with the plain lens and with the grinder as configured, then with one change each
+(`scene.with_parameters`): no polishing noise, the analytic mode instead of the texture,
+no rings, no dust and no noise. For each: the
 pixel standard deviation of ground / plain inside the lit disc (mottling) and the L1
 change against the plain render. This is the measurement behind the 0.1 nm default of
 `GrinderParams.noise_level`: at 0.3 nm the noise alone gave a pixel std of 0.134 against
 0.040 for the rings alone (1024^2 rays).
 
-    python experiments/grinder_components.py [--rays 1024] [--config PATH] [--out figures]
+    python experiments/grinder_components.py [configs/experiments/grinder_components.yaml]
 
-Writes `grinder_components.json` and `.md`; about 2.5 min at 1024^2 rays on 2 cores.
+Writes `grinder_components.json` and `.md` into `out_dir` (with `noise_level` set:
+`grinder_components_noise<level>.*`); about 2.5 min at 1024^2 rays on 2 cores.
 """
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
-import json
-import pathlib
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
+import common
+
+DEFAULTS = dict(scene="configs/bokeh/canon_rf50_on_axis_grinder.yaml", rays=None,
+                noise_level=None)  # fmt: skip
+# (name, parameter paths and values, analytic slopes instead of the normal-map texture)
 VARIANTS = (
-    ("as configured", {}, {}),
-    ("noise off", {"noise_level": 0.0}, {}),
-    ("analytic mode (no texture)", {}, {"resolution": None}),
-    ("rings off", {"ring_amplitude": 0.0}, {}),
-    ("dust and noise off", {"noise_level": 0.0, "dust_density": 0.0}, {}),
+    ("as configured", {}, False),
+    ("noise off", {"grinder.noise_level": 0.0}, False),
+    ("analytic mode (no texture)", {}, True),
+    ("rings off", {"grinder.ring_amplitude": 0.0}, False),
+    ("dust and noise off", {"grinder.noise_level": 0.0, "grinder.dust_density": 0.0}, False),
 )
 
 
-def run(config: pathlib.Path, rays: int | None, noise: float | None) -> dict:
+def run(config, rays: int | None, noise: float | None) -> dict:
     import jax
     import numpy as np
 
-    from jaxbokeh.io._render_config import load_render_config
-    from jaxbokeh.io._render_run import build_grinder, render_config, setup_render
+    import jaxbokeh as jb
 
-    cfg = load_render_config(config, rays=rays)
+    scene = jb.load_scene(common.ROOT / config, rays=rays)
     if noise is not None:
-        cfg = dataclasses.replace(
-            cfg, grinder=dict(cfg.grinder, params=dict(cfg.grinder["params"], noise_level=noise))
-        )
-    setup = setup_render(cfg)
-    plain_cfg = dataclasses.replace(cfg, grinder=None)
-    plain, _ = render_config(dataclasses.replace(setup, config=plain_cfg, grinder=None),
-                             progress=False)  # fmt: skip
+        scene = scene.with_parameters({"grinder.noise_level": noise})
+    plain, _, _ = common.render(dataclasses.replace(scene, grinder=None))
     inside = plain > 0.5 * np.median(plain[plain > 0])
     rows = []
-    for name, params, block in VARIANTS:
-        g = dict(cfg.grinder, **block, params=dict(cfg.grinder["params"], **params))
-        c = dataclasses.replace(cfg, grinder=g)
-        img, seconds = render_config(
-            dataclasses.replace(setup, config=c, grinder=build_grinder(c, setup.lens)),
-            progress=False,
-        )
+    for name, values, analytic in VARIANTS:
+        s = scene.with_parameters(values)
+        if analytic:
+            s = dataclasses.replace(s, grinder=dataclasses.replace(s.grinder, resolution=None))
+        img, _, seconds = common.render(s)
         ratio = img[inside] / plain[inside]
         rows.append(dict(variant=name, ratio_pixel_std=float(np.std(ratio)),
                          l1_change=float(np.abs(img - plain).sum() / plain.sum()),
                          seconds=round(seconds, 2)))  # fmt: skip
-        print(f"{name:28s} pixel std {rows[-1]['ratio_pixel_std']:.4f}"
-              f"  L1 {rows[-1]['l1_change']:.4f}", flush=True)  # fmt: skip
+        common.log(f"{name:28s} pixel std {rows[-1]['ratio_pixel_std']:.4f}"
+                   f"  L1 {rows[-1]['l1_change']:.4f}")  # fmt: skip
         jax.clear_caches()
-    return dict(config=str(config), rays=cfg.rays, grinder=cfg.grinder, rows=rows)
+    return dict(config=str(config), rays=scene.rays, grinder=scene.to_config()["grinder"],
+                rows=rows)  # fmt: skip
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    rf50 = ROOT / "configs" / "bokeh" / "canon_rf50_on_axis_grinder.yaml"
-    p.add_argument("--config", type=pathlib.Path, default=rf50)
-    p.add_argument("--rays", type=int, default=None)
-    p.add_argument("--noise", type=float, default=None, help="override noise_level (nm)")
-    p.add_argument("--out", type=pathlib.Path, default=ROOT / "figures")
-    args = p.parse_args(argv)
-    res = run(args.config, args.rays, args.noise)
-    args.out.mkdir(parents=True, exist_ok=True)
-    stem = "grinder_components" if args.noise is None else f"grinder_components_noise{args.noise}"
-    (args.out / f"{stem}.json").write_text(json.dumps(res, indent=1) + "\n")
+    run_ = common.start("grinder_components", DEFAULTS, argv, __doc__)
+    cfg = run_.config
+    res = run(cfg["scene"], cfg["rays"], cfg["noise_level"])
+    res["meta"] = run_.metadata(config=cfg)
+    noise = cfg["noise_level"]
+    stem = "grinder_components" if noise is None else f"grinder_components_noise{noise}"
+    run_.write_json(f"{stem}.json", res)
     lines = [
         "# Grinder components in a rendered texture (experiments/grinder_components.py)",
         "",
@@ -88,7 +80,7 @@ def main(argv=None):
     ]
     lines += [f"| {r['variant']} | {r['ratio_pixel_std']:.4f} | {r['l1_change']:.4f} |"
               for r in res["rows"]]  # fmt: skip
-    (args.out / f"{stem}.md").write_text("\n".join(lines) + "\n")
+    run_.write_markdown(f"{stem}.md", lines)
 
 
 if __name__ == "__main__":

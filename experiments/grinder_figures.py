@@ -7,20 +7,20 @@ height map (RGB-encoded normals (n + 1) / 2, slopes exaggerated). Heights in nm 
 clear aperture in mm; outside the clear aperture the panels are blank. The grinder is
 `FIGURE_PARAMS`: 20 nm rings, 2 nm noise, dust and fungus, heavier than the defaults.
 
-    python experiments/grinder_figures.py [--resolution 1536] [--radius 12] [--out figures]
+    python experiments/grinder_figures.py [configs/experiments/grinder_figures.yaml]
 
-Writes `grinder_sequence.png` and `grinder_sequence.json` (per stage: RMS and peak-to-valley
-height, RMS and max slope, seconds).
+Writes `grinder_sequence.png` and `grinder_sequence.json` into `out_dir` (per stage: RMS and
+peak-to-valley height, RMS and max slope, seconds).
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import pathlib
 import time
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
+import common
+
+DEFAULTS = dict(resolution=1536, radius_mm=12.0)
 # heavier than the clean GrinderParams defaults (2 nm blended rings, 0.1 nm noise, sparse
 # dust, no fungus), so that each stage of the sequence shows, as in the thesis's figure
 FIGURE_PARAMS = dict(ring_amplitude=20.0, ring_width=0.35, noise_level=2.0,
@@ -42,14 +42,12 @@ def stages(base):
     return [("rings", rings), ("+ jitter", jitter), ("+ noise", noise), ("+ dust", base)]
 
 
-def run(resolution: int, radius: float):
-    import jax
+def stage_maps(resolution: int, radius: float):
     import jax.numpy as jnp
     import numpy as np
 
     from jaxbokeh.grinder import GrinderParams, height_map, normal_map, normal_rgb
 
-    jax.config.update("jax_enable_x64", False)
     base = GrinderParams(**FIGURE_PARAMS)
     r = jnp.asarray(radius, jnp.float32)
     maps, rows = [], []
@@ -131,26 +129,25 @@ def plot(maps, normals, radius: float, path: pathlib.Path):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--resolution", type=int, default=1536)
-    ap.add_argument("--radius", type=float, default=12.0)
-    ap.add_argument("--out", type=pathlib.Path, default=ROOT / "figures")
-    args = ap.parse_args(argv)
+    run = common.start("grinder_figures", DEFAULTS, argv, __doc__)
+    cfg = run.config
     import numpy as np
 
-    args.out.mkdir(parents=True, exist_ok=True)
-    maps, normals, rows = run(args.resolution, args.radius)
-    inside = _disc(args.resolution)
+    resolution, radius = cfg["resolution"], cfg["radius_mm"]
+    maps, normals, rows = stage_maps(resolution, radius)
+    inside = _disc(resolution)
     for row, (_, h, t) in zip(rows, maps, strict=False):
         hin = h[inside] - np.mean(h[inside])
         row.update(rms_nm=float(np.std(hin)), pv_nm=float(np.ptp(hin)),
                    min_transmission=float(np.min(t[inside])))  # fmt: skip
     mag = normals[1][inside]
     rows[-1].update(rms_slope=float(np.sqrt(np.mean(mag**2))), max_slope=float(np.max(mag)))
-    plot(maps, normals, args.radius, args.out / "grinder_sequence.png")
-    meta = dict(radius_mm=args.radius, resolution=args.resolution, dtype="float32", stages=rows)
-    (args.out / "grinder_sequence.json").write_text(json.dumps(meta, indent=2) + "\n")
-    print(json.dumps(meta, indent=2))
+    run.out_dir.mkdir(parents=True, exist_ok=True)
+    plot(maps, normals, radius, run.path("grinder_sequence.png"))
+    meta = dict(radius_mm=radius, resolution=resolution, dtype="float32", stages=rows,
+                meta=run.metadata())  # fmt: skip
+    run.write_json("grinder_sequence.json", meta)
+    common.log(f"wrote {run.path('grinder_sequence.png')}; stages {rows}")
 
 
 if __name__ == "__main__":

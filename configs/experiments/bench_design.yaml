@@ -5,5 +5,4 @@ grid: 512                  # n x n collimated rays (float32)
 field_deg: 10.0
 repeats: 5
 cpu_devices: 0             # 0 = one host device per core
-out_json: figures/bench_design.json
-out_md: figures/bench_design.md
+out_dir: figures           # bench_design.json, bench_design.md

@@ -3,7 +3,7 @@
 # (polycarbonate-like). Rear element: a 'seagull' field flattener with conics -50 / -6 and
 # even terms up to r^16 that put inflection points near the rim. Front surfaces spherical;
 # image_distance at the best axial RMS focus (RMS 12.8 um on axis, float64).
-# Written for the root-finding stress set (configs/stress/solver_stress.yaml).
+# Written for the root-finding stress set (configs/stress/stress_set.yaml).
 name: phone4_f1.9
 units: mm
 surfaces:
