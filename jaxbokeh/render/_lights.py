@@ -27,6 +27,7 @@ import numpy as np
 from jaxtyping import Array, Float
 
 from jaxbokeh.lens._system import LensSystem
+from jaxbokeh.surfaces._coefficients import powers_from_arrays
 from jaxbokeh.surfaces._numpy_sag import sag_parts_numpy
 from jaxbokeh.trace._rays import Rays
 
@@ -66,7 +67,7 @@ def entrance_plane_z(lens: LensSystem, margin: float = 1.0) -> float:
     """z (mm) of the entrance plane: `margin` in front of the first surface over its aperture."""
     c, k = float(lens.curvature[0]), float(lens.conic[0])
     sd = float(lens.semi_diameter[0])
-    coeffs = {2 * (j + 1): float(a) for j, a in enumerate(np.asarray(lens.even[0])) if a}
+    coeffs = powers_from_arrays(np.asarray(lens.even[0]), np.asarray(lens.odd[0]))
     r = np.linspace(0.0, sd, 257)
     return float(min(0.0, sag_parts_numpy(c, k, coeffs, r).min()) - margin)
 

@@ -32,6 +32,9 @@ import dataclasses
 
 import numpy as np
 
+from jaxbokeh.surfaces._coefficients import powers_from_arrays
+from jaxbokeh.surfaces._numpy_sag import sag_slope_numpy
+
 __all__ = [
     "HIT",
     "MISS",
@@ -62,29 +65,18 @@ class ReferenceHit:
 
 
 def _powers(coeffs=None, even=None, odd=None) -> dict[int, float]:
+    """{power: A_p} from a dict and/or `LensSystem` coefficient rows (summed if both)."""
     out = {int(p): float(a) for p, a in (coeffs or {}).items() if a}
-    for j, a in enumerate(np.ravel(even) if even is not None else ()):
-        if a:
-            out[2 * (j + 1)] = out.get(2 * (j + 1), 0.0) + float(a)
-    for j, a in enumerate(np.ravel(odd) if odd is not None else ()):
-        if a:
-            out[2 * j + 1] = out.get(2 * j + 1, 0.0) + float(a)
+    rows = powers_from_arrays(() if even is None else even, () if odd is None else odd)
+    for p, a in rows.items():
+        out[p] = out.get(p, 0.0) + a
     return out
 
 
 def sag_slope_reference(c: float, k: float, powers: dict[int, float], r2):
-    """Sag z (mm) and g = (dz/dr)/r (1/mm) at squared radius r2; NaN beyond the domain."""
-    r2 = np.asarray(r2, np.float64)
-    arg = 1.0 - (1.0 + k) * c * c * r2
-    with np.errstate(invalid="ignore", divide="ignore"):
-        root = np.where(arg >= 0, np.sqrt(np.abs(arg)), np.nan)
-        z = c * r2 / (1.0 + root)
-        g = c / root
-        r = np.sqrt(r2)
-        for p, a in powers.items():
-            z = z + a * r**p
-            g = g + (p * a * r2 ** ((p - 2) / 2) if p >= 2 else np.where(r > 0, a / r, 0.0))
-    return z, g
+    """Sag z (mm) and g = (dz/dr)/r (1/mm) at squared radius r2; NaN beyond the domain
+    (`jaxbokeh.surfaces.sag_slope_numpy` on r2)."""
+    return sag_slope_numpy(c, k, powers, np.sqrt(np.asarray(r2, np.float64)), beyond="nan")
 
 
 def _domain_radius(c: float, k: float) -> float:

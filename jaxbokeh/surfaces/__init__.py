@@ -3,7 +3,18 @@
 May import: jaxbokeh._arrays (and jax, equinox, jaxtyping, numpy).
 """
 
-from jaxbokeh.surfaces._numpy_sag import sag_numpy, sag_parts_numpy
+from jaxbokeh.surfaces._coefficients import coefficient_arrays, powers_from_arrays
+from jaxbokeh.surfaces._numpy_sag import sag_numpy, sag_parts_numpy, sag_slope_numpy
 from jaxbokeh.surfaces._sag import conic_root, sag, sag_and_slope, surface_normal
 
-__all__ = ["conic_root", "sag", "sag_and_slope", "sag_numpy", "sag_parts_numpy", "surface_normal"]
+__all__ = [
+    "coefficient_arrays",
+    "conic_root",
+    "powers_from_arrays",
+    "sag",
+    "sag_and_slope",
+    "sag_numpy",
+    "sag_parts_numpy",
+    "sag_slope_numpy",
+    "surface_normal",
+]
