@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import jaxbokeh as jb
-from jaxbokeh.solvers import build_proxy
+from jaxbokeh.lens import surface_params
 from jaxbokeh.solvers._proxy import BEND_KNOTS, RIM_EXTENSION, curvature_envelope
 from jaxbokeh.solvers.reference import first_hit
 from jaxbokeh.trace import asphere_hit, status
@@ -35,14 +35,8 @@ def test_envelope_is_infinite_beyond_the_conic_domain():
 
 def _local(surface, o, d, dtype, iterations=8):
     c, k, coeffs, sd = surface["c"], surface["k"], surface["coeffs"], surface["sd"]
-    q = build_proxy(c, k, coeffs, sd)
-    ne = max(coeffs) // 2
-    even = np.zeros(ne)
-    for p, a in coeffs.items():
-        even[p // 2 - 1] = a
+    surf = surface_params(c, k, coeffs, sd, dtype)
     arr = lambda v: jnp.asarray(v, dtype)  # noqa: E731
-    surf = (arr(c), arr(k), arr(even), arr(np.zeros(0)), arr(q.curvature), arr(q.lo), arr(q.hi),
-            (arr(np.asarray(q.bend)), arr(sd * RIM_EXTENSION)))  # fmt: skip
     t, _, code = asphere_hit(
         tuple(arr(o[:, i]) for i in range(3)), tuple(arr(d[:, i]) for i in range(3)), surf,
         jb.FalsePosition(iterations), arr(1e-9 if dtype == jnp.float64 else 1e-4),

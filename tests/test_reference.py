@@ -135,7 +135,7 @@ def test_float32_asphere_hit_accuracy(name):
     solver32 = DEFAULT_SOLVER  # a solver, or (newer tracers) one per dtype
     if isinstance(solver32, dict):
         solver32 = solver32[jnp.dtype(jnp.float32)]
-    hit = jax.jit(lambda o, d, surf: asphere_hit(o, d, surf, solver32, 1e-4))
+    hit = jax.jit(lambda o, d, surf: asphere_hit(o, d, surf, solver32, 1e-4, certify=False))
     for i, s in enumerate(p.surfaces):
         if not s.is_aspheric:
             continue
@@ -143,8 +143,7 @@ def test_float32_asphere_hit_accuracy(name):
         sel = ref.reached[i] & (r <= s.semi_diameter)
         o32 = (ref.origins_in[i][sel] - [0.0, 0.0, ref.vertices[i]]).astype(np.float32)
         d32 = ref.directions_in[i][sel].astype(np.float32)
-        keys = ("curvature", "conic", "even", "odd", "proxy_curvature", "proxy_lo", "proxy_hi")
-        surf = tuple(getattr(lens, k)[i] for k in keys)
+        surf = lens.surface(i)
         n = len(o32)  # pad to one shape for all surfaces: one compilation
         oj, dj = (tuple(jnp.asarray(_pad(a, 2 * GRID * GRID).T)) for a in (o32, d32))
         t32, _, code = hit(oj, dj, surf)

@@ -1,6 +1,8 @@
 """The root finders behind one interface: convergence on closed-form functions, the
 accelerated variants, Newton's start points, plane-slab brackets, and the CLI choice."""
 
+import dataclasses
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -8,7 +10,7 @@ import pytest
 
 import jaxbokeh as jb
 from jaxbokeh.cli import main
-from jaxbokeh.solvers import SOLVERS, make_solver
+from jaxbokeh.solvers import SOLVERS, UNROLL_MAX, AbstractRootSolver, make_solver
 
 
 def _solve(solver, f, a, b):
@@ -74,7 +76,7 @@ def test_newton_from_the_vertex_plane_can_take_the_wrong_root():
 
 
 def test_make_solver_and_with_iterations():
-    assert make_solver("illinois", 3) == jb.FalsePosition(3, illinois=True)
+    assert make_solver("illinois", 3) == jb.Illinois(3)
     assert make_solver("false_position", 2).with_iterations(5) == jb.FalsePosition(5)
     assert not make_solver("newton_vertex", 2).needs_bracket
     assert make_solver("newton_bracket", 2).needs_bracket
@@ -82,6 +84,57 @@ def test_make_solver_and_with_iterations():
         make_solver("regula", 2)
     with pytest.raises(ValueError, match="iterations must be an integer >= 0, got -1"):
         make_solver("bisection", -1)
+    with pytest.raises(ValueError, match="Newton start must be 'vertex' or 'bracket'"):
+        jb.Newton(3, start="middle")
+
+
+def test_solvers_are_final_subclasses_of_the_abstract_root_solver():
+    with pytest.raises(TypeError):
+        AbstractRootSolver()  # abstract: init, step, point, needs_bracket
+    for name in SOLVERS:
+        cls = type(make_solver(name, 2))
+        parents = [c for c in cls.__mro__[1:] if issubclass(c, AbstractRootSolver)]
+        assert parents == [AbstractRootSolver], (name, parents)
+
+
+@pytest.mark.parametrize("dtype", [jnp.float32, jnp.float64], ids=["float32", "float64"])
+@pytest.mark.parametrize("name", sorted(SOLVERS))
+def test_a_rolled_loop_gives_the_unrolled_numbers(name, dtype):
+    """The same iterations as straight-line code and in a lax.scan (1 or 4 steps a trip):
+    the same numbers to the last bit, on rays of different brackets at once."""
+    f = lambda s: s**3 - dtype(2.0)  # noqa: E731
+    fn = jax.vmap(f)
+    dfn = lambda s: (f(s), jax.vmap(jax.grad(f))(s))  # noqa: E731
+    a = jnp.linspace(0.2, 1.2, 7, dtype=dtype)
+    b = jnp.linspace(1.3, 3.0, 7, dtype=dtype)
+    out = {}
+    for unroll in (True, 1, 4):
+        s = make_solver(name, 9)
+        s = dataclasses.replace(s, unroll=unroll)
+        out[unroll] = np.asarray(
+            jax.jit(lambda a, b, s=s: s.solve(fn, a, b, fn(a), fn(b), dfn=dfn, s_vertex=b))(a, b)
+        )
+    assert np.array_equal(out[True], out[1]) and np.array_equal(out[True], out[4])
+    assert np.all(np.abs(out[True] - 2 ** (1 / 3)) < 0.05)
+
+
+@pytest.mark.parametrize("unroll", [None, 1])
+def test_iterates_are_the_answers_of_each_count(unroll):
+    f = lambda s: s**8 - 0.1  # noqa: E731
+    a, b = jnp.float64(0.0), jnp.float64(1.0)
+    for name in ("false_position", "illinois", "bisection"):
+        solver = dataclasses.replace(make_solver(name, 6), unroll=unroll)
+        seen = solver.iterates(f, a, b, f(a), f(b))
+        assert seen.shape == (6,)
+        each = [solver.with_iterations(k).solve(f, a, b, f(a), f(b)) for k in range(1, 7)]
+        np.testing.assert_array_equal(np.asarray(seen), np.asarray(each))
+
+
+def test_default_unroll_unrolls_small_counts_only():
+    assert jb.FalsePosition(UNROLL_MAX)._unrolled()
+    assert not jb.Bisection(UNROLL_MAX + 1)._unrolled()
+    assert jb.Bisection(60, unroll=True)._unrolled()
+    assert not jb.FalsePosition(2, unroll=1)._unrolled()
 
 
 @pytest.fixture(scope="module")

@@ -4,13 +4,14 @@ May import: jaxbokeh._arrays, jaxbokeh.glass, jaxbokeh.surfaces, jaxbokeh.solver
 equinox, jaxtyping, numpy).
 """
 
-from jaxbokeh.lens._build import lens_from_prescription, rebuild_proxies
+from jaxbokeh.lens._build import lens_from_prescription, rebuild_proxies, surface_params
 from jaxbokeh.lens._paraxial import ParaxialData, focus_at_infinity, paraxial, paraxial_trace
 from jaxbokeh.lens._system import (
     C_LINE_NM,
     D_LINE_NM,
     F_LINE_NM,
     LensSystem,
+    SurfaceParams,
 )
 
 __all__ = [
@@ -19,9 +20,11 @@ __all__ = [
     "F_LINE_NM",
     "LensSystem",
     "ParaxialData",
+    "SurfaceParams",
     "focus_at_infinity",
     "lens_from_prescription",
     "paraxial",
     "paraxial_trace",
     "rebuild_proxies",
+    "surface_params",
 ]

@@ -9,31 +9,32 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxbokeh.glass._dispersion import constant_coefficients
-from jaxbokeh.lens._system import LensSystem
+from jaxbokeh.lens._system import LensSystem, SurfaceParams
 from jaxbokeh.solvers._proxy import BEND_KNOTS, build_proxy
+from jaxbokeh.surfaces._coefficients import coefficient_arrays, powers_from_arrays
 
 if TYPE_CHECKING:  # a plain dataclass; the numerics never import the file layer
     from jaxbokeh.io._prescription import Prescription
 
-__all__ = ["lens_from_prescription", "rebuild_proxies"]
+__all__ = ["lens_from_prescription", "rebuild_proxies", "surface_params"]
 
 
-def _coefficient_arrays(surfaces):
-    even_pows = [p for s in surfaces for p in s.aspheric if p % 2 == 0 and s.aspheric[p] != 0]
-    odd_pows = [p for s in surfaces for p in s.aspheric if p % 2 == 1 and s.aspheric[p] != 0]
-    ne = max(even_pows, default=0) // 2
-    no = (max(odd_pows, default=-1) + 1) // 2
-    even = np.zeros((len(surfaces), ne))
-    odd = np.zeros((len(surfaces), no))
-    for i, s in enumerate(surfaces):
-        for p, a in s.aspheric.items():
-            if a == 0:
-                continue
-            if p % 2 == 0:
-                even[i, p // 2 - 1] = a
-            else:
-                odd[i, (p - 1) // 2] = a
-    return even, odd
+def surface_params(
+    c: float, k: float, powers: dict[int, float], semi_diameter: float, dtype=jnp.float32,
+    kind: str = "sphere",
+) -> SurfaceParams:  # fmt: skip
+    """One surface's `SurfaceParams` (curvature c 1/mm, conic k, {power: A_p}, semi-diameter
+    mm) with its proxy bracket built in float64 (`build_proxy`, `kind`), for `asphere_hit`
+    on a surface outside a lens (solver studies, tests)."""
+    even, odd = (a[0] for a in coefficient_arrays([powers]))
+    q = build_proxy(c, k, powers, semi_diameter, kind)
+    arr = lambda v: jnp.asarray(np.asarray(v, np.float64), dtype)  # noqa: E731
+    return SurfaceParams(
+        curvature=arr(c), conic=arr(k), even=arr(even), odd=arr(odd),
+        semi_diameter=arr(semi_diameter), proxy_curvature=arr(q.curvature), proxy_lo=arr(q.lo),
+        proxy_hi=arr(q.hi), proxy_bend=arr(q.bend), aspheric=jnp.asarray(bool(powers)),
+        iterations=jnp.asarray(0, jnp.int32), tolerance=arr(0.0),
+    )  # fmt: skip
 
 
 def lens_from_prescription(
@@ -50,7 +51,7 @@ def lens_from_prescription(
     glass = [
         x.dispersion if u else constant_coefficients(x.nd) for x, u in zip(s, use, strict=True)
     ]
-    even, odd = _coefficient_arrays(s)
+    even, odd = coefficient_arrays([x.aspheric for x in s])
     proxies = [
         build_proxy(x.curvature, x.conic, dict(x.aspheric), x.semi_diameter)
         if x.is_aspheric
@@ -106,9 +107,7 @@ def rebuild_proxies(lens: LensSystem, kind: str = "sphere") -> LensSystem:
     pb = np.zeros((lens.num_surfaces, BEND_KNOTS))
     flags = np.array([bool(np.any(even[i]) or np.any(odd[i])) for i in range(lens.num_surfaces)])
     for i in np.nonzero(flags)[0]:
-        coeffs = {2 * (j + 1): a for j, a in enumerate(even[i]) if a}
-        coeffs |= {2 * j + 1: a for j, a in enumerate(odd[i]) if a}
-        q = build_proxy(c[i], k[i], coeffs, sd[i], kind)
+        q = build_proxy(c[i], k[i], powers_from_arrays(even[i], odd[i]), sd[i], kind)
         pc[i], plo[i], phi[i], pb[i] = q.curvature, q.lo, q.hi, q.bend
     dt = lens.dtype
     new = tuple(jnp.asarray(a, dt) for a in (pc, plo, phi, pb)) + (jnp.asarray(flags),)

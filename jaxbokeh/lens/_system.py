@@ -8,6 +8,7 @@ in nanometres.
 from __future__ import annotations
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Bool, Float, Int
 
@@ -20,7 +21,32 @@ from jaxbokeh.glass._dispersion import (
     ndvd_index,
 )
 
-__all__ = ["LensSystem", "D_LINE_NM", "F_LINE_NM", "C_LINE_NM"]
+__all__ = ["LensSystem", "SurfaceParams", "D_LINE_NM", "F_LINE_NM", "C_LINE_NM"]
+
+
+class SurfaceParams(eqx.Module):
+    """What a ray-surface hit needs of one surface, or of S surfaces stacked along a leading
+    axis (`LensSystem.surface_params()`, the sequence `lax.scan` iterates in `trace`).
+
+    Fields as in `LensSystem`: `curvature` (1/mm), `conic`, `even`/`odd` coefficient rows
+    (mm^(1-p)), `semi_diameter` (mm), the proxy bracket (`proxy_curvature` 1/mm, axial
+    shifts `proxy_lo` <= 0 <= `proxy_hi` mm, curvature envelope `proxy_bend` 1/mm),
+    `aspheric` (needs the iterative solver), the tuned `iterations` and `tolerance` (mm;
+    0: the tracer's own).
+    """
+
+    curvature: Float[Array, "*s"]
+    conic: Float[Array, "*s"]
+    even: Float[Array, "*s ne"]
+    odd: Float[Array, "*s no"]
+    semi_diameter: Float[Array, "*s"]
+    proxy_curvature: Float[Array, "*s"]
+    proxy_lo: Float[Array, "*s"]
+    proxy_hi: Float[Array, "*s"]
+    proxy_bend: Float[Array, "*s knots"]
+    aspheric: Bool[Array, "*s"]
+    iterations: Int[Array, "*s"]
+    tolerance: Float[Array, "*s"]
 
 
 class LensSystem(eqx.Module):
@@ -101,6 +127,14 @@ class LensSystem(eqx.Module):
         lam = jnp.asarray(wavelength_nm, self.dtype)[..., None]
         model = ndvd_index(self.nd, self.vd, lam)
         return jnp.where(self.catalog, coefficient_index(self.glass, lam), model)
+
+    def surface_params(self) -> SurfaceParams:
+        """Every surface's hit parameters, stacked (S leading)."""
+        return SurfaceParams(**{f: getattr(self, f) for f in SurfaceParams.__dataclass_fields__})
+
+    def surface(self, i: int) -> SurfaceParams:
+        """Surface `i`'s hit parameters (0-based)."""
+        return jax.tree_util.tree_map(lambda a: a[i], self.surface_params())
 
     def astype(self, dtype) -> LensSystem:
         """The same lens with every floating leaf cast to `dtype`."""

@@ -5,7 +5,9 @@ May import: jaxbokeh._arrays, jaxbokeh.surfaces (and jax, equinox, jaxtyping, nu
 
 from jaxbokeh.solvers._false_position import (
     SOLVERS,
+    UNROLL_MAX,
     AbstractBracketSolver,
+    AbstractRootSolver,
     AndersonBjorck,
     Bisection,
     FalsePosition,
@@ -17,7 +19,9 @@ from jaxbokeh.solvers._proxy import Proxy, build_proxy
 
 __all__ = [
     "SOLVERS",
+    "UNROLL_MAX",
     "AbstractBracketSolver",
+    "AbstractRootSolver",
     "AndersonBjorck",
     "Bisection",
     "FalsePosition",

@@ -20,20 +20,31 @@ leave rays that miss the proxies to their own convergence test.
 - Bisection: halve the bracket; a certified error of width / 2^k.
 - Newton: s <- s - f/f' from the vertex plane (no bracket: may diverge, pick the wrong
   root, or leave the conic's domain) or from the secant point of the bracket.
+
+Structure (optimistix `_solver/bisection.py`): every solver is a final subclass of
+`AbstractRootSolver` with three small pieces, `init` (the state from the bracket),
+`step` (one iteration, one evaluation of f) and `point` (the answer the state holds);
+`solve` runs `iterations` steps. A few steps are unrolled as Python code (as fast as it
+gets, and the numbers the tracer has always given); more run in a `lax.scan`, `unroll`
+steps per trip, so compile time no longer grows with the count (`unroll` below).
 """
 
 from __future__ import annotations
 
+import abc
 import dataclasses
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 
 from jaxbokeh._arrays import safe_div
 
 __all__ = [
+    "UNROLL_MAX",
     "AbstractBracketSolver",
+    "AbstractRootSolver",
     "AndersonBjorck",
     "Bisection",
     "FalsePosition",
@@ -42,6 +53,8 @@ __all__ = [
     "SOLVERS",
     "make_solver",
 ]
+
+UNROLL_MAX = 8  # `unroll=None`: counts up to this are unrolled as Python code, more rolled
 
 
 def _secant_point(a, b, fa, fb):
@@ -52,52 +65,142 @@ def _secant_point(a, b, fa, fb):
     return jnp.where(ok, jnp.clip(c, lo, hi), 0.5 * (a + b))
 
 
-class AbstractBracketSolver(eqx.Module):
-    """Interface: a fixed number of iterations; see the module docstring."""
+def _keep_sign(state_a, state_b, c, fc, left):
+    """The sub-bracket whose ends differ in sign: c replaces a where `left`, else b."""
+    (a, fa), (b, fb) = state_a, state_b
+    a, fa = jnp.where(left, c, a), jnp.where(left, fc, fa)
+    b, fb = jnp.where(left, b, c), jnp.where(left, fb, fc)
+    return a, b, fa, fb
+
+
+class AbstractRootSolver(eqx.Module):
+    """A fixed-iteration root finder of f on [a, b] (see the module docstring).
+
+    Subclasses (final) give `iterations` and `unroll` fields and `needs_bracket`, and
+    implement `init`, `step` and `point`. `unroll`: None (default) runs up to `UNROLL_MAX`
+    iterations as straight-line code and more in a `lax.scan` of one step per trip; True
+    always unrolls fully; False or 1 always rolls; an integer k > 1 runs k steps per trip.
+    """
 
     iterations: eqx.AbstractVar[int]
-    needs_bracket: ClassVar[bool] = True
+    unroll: eqx.AbstractVar[int | bool | None]
+
+    @property
+    @abc.abstractmethod
+    def needs_bracket(self) -> bool:
+        """Whether f(a) <= 0 <= f(b) is needed (False: rays that miss the proxies are left
+        to the tracer's convergence test)."""
+
+    @abc.abstractmethod
+    def init(self, fn, a, b, fa, fb, dfn, s_vertex) -> Any:
+        """The state before the first iteration."""
+
+    @abc.abstractmethod
+    def step(self, fn, dfn, state) -> Any:
+        """One iteration (one evaluation of `fn` or `dfn`)."""
+
+    @abc.abstractmethod
+    def point(self, state):
+        """The root estimate `state` holds (what `solve` returns)."""
+
+    def _unrolled(self) -> bool:
+        if self.unroll is None:
+            return self.iterations <= UNROLL_MAX
+        return self.unroll is True
+
+    def _run(self, state, fn, dfn, record: bool):
+        """`iterations` steps from `state`; with `record`, also every step's point, stacked."""
+        n = self.iterations
+        if self._unrolled():
+            seen = []
+            for _ in range(n):
+                state = self.step(fn, dfn, state)
+                if record:
+                    seen.append(self.point(state))
+            return state, (jnp.stack(seen) if record else None)
+
+        def body(state, _):
+            state = self.step(fn, dfn, state)
+            return state, (self.point(state) if record else None)
+
+        unroll = 1 if self.unroll in (None, False) else int(self.unroll)
+        return jax.lax.scan(body, state, None, length=n, unroll=unroll)
 
     def solve(self, fn, a, b, fa, fb, *, dfn=None, s_vertex=None):
-        raise NotImplementedError
+        """The root estimate after `iterations` steps; `fn(s)` is f, `dfn(s)` is
+        (f, df/ds), fa = fn(a), fb = fn(b), `s_vertex` a bracket-free start."""
+        state = self.init(fn, a, b, fa, fb, dfn, s_vertex)
+        return self.point(self._run(state, fn, dfn, record=False)[0])
 
-    def with_iterations(self, k: int) -> AbstractBracketSolver:
+    def iterates(self, fn, a, b, fa, fb, *, dfn=None, s_vertex=None):
+        """Every iterate, stacked (iterations, ...): entry k - 1 is what
+        `with_iterations(k).solve` returns, computed in one pass (`jaxbokeh.tune_lens`)."""
+        if self.iterations < 1:
+            raise ValueError(f"iterates needs iterations >= 1, got {self.iterations}")
+        state = self.init(fn, a, b, fa, fb, dfn, s_vertex)
+        return self._run(state, fn, dfn, record=True)[1]
+
+    def with_iterations(self, k: int) -> AbstractRootSolver:
         """The same method with `k` iterations."""
         return dataclasses.replace(self, iterations=k)
 
 
-class FalsePosition(AbstractBracketSolver):
-    """Regula falsi with a fixed iteration count (optionally the Illinois modification).
+AbstractBracketSolver = AbstractRootSolver  # the earlier name
+
+
+class FalsePosition(AbstractRootSolver):
+    """Regula falsi with a fixed iteration count.
 
     Returns the last point where f was evaluated (the tracer's Newton step at that point
     then reuses the evaluation), or the secant point of the bracket if `iterations = 0`.
     """
 
     iterations: int = eqx.field(static=True, default=3)
-    illinois: bool = eqx.field(static=True, default=False)
+    unroll: int | bool | None = eqx.field(static=True, default=None)
+    needs_bracket: ClassVar[bool] = True
 
-    def solve(self, fn, a, b, fa, fb, *, dfn=None, s_vertex=None):
-        side = jnp.zeros(jnp.shape(fa), jnp.int8)
+    def init(self, fn, a, b, fa, fb, dfn, s_vertex):
+        return a, b, fa, fb, _secant_point(a, b, fa, fb)
+
+    def step(self, fn, dfn, state):
+        a, b, fa, fb, _ = state
         c = _secant_point(a, b, fa, fb)
-        for _ in range(self.iterations):
-            c = _secant_point(a, b, fa, fb)
-            fc = fn(c)
-            left = fc * fa > 0  # the root is in [c, b]: replace a
-            if self.illinois:
-                fb = jnp.where(left & (side == 1), 0.5 * fb, fb)
-                fa = jnp.where(~left & (side == -1), 0.5 * fa, fa)
-                side = jnp.where(left, 1, -1).astype(jnp.int8)
-            a, fa = jnp.where(left, c, a), jnp.where(left, fc, fa)
-            b, fb = jnp.where(left, b, c), jnp.where(left, fb, fc)
-        return c
+        fc = fn(c)
+        left = fc * fa > 0  # the root is in [c, b]: replace a
+        return (*_keep_sign((a, fa), (b, fb), c, fc, left), c)
+
+    def point(self, state):
+        return state[-1]
 
 
-def Illinois(iterations: int = 3) -> FalsePosition:  # noqa: N802 (a solver constructor)
-    """False position with the Illinois modification."""
-    return FalsePosition(iterations, illinois=True)
+class Illinois(AbstractRootSolver):
+    """False position with the Illinois modification: when the same end survives twice in
+    a row, the function value kept at the other end is halved. Returns the last evaluated
+    point (the bracket's secant point if `iterations = 0`)."""
+
+    iterations: int = eqx.field(static=True, default=3)
+    unroll: int | bool | None = eqx.field(static=True, default=None)
+    needs_bracket: ClassVar[bool] = True
+
+    def init(self, fn, a, b, fa, fb, dfn, s_vertex):
+        side = jnp.zeros(jnp.shape(fa), jnp.int8)
+        return a, b, fa, fb, side, _secant_point(a, b, fa, fb)
+
+    def step(self, fn, dfn, state):
+        a, b, fa, fb, side, _ = state
+        c = _secant_point(a, b, fa, fb)
+        fc = fn(c)
+        left = fc * fa > 0  # the root is in [c, b]: replace a
+        fb = jnp.where(left & (side == 1), 0.5 * fb, fb)
+        fa = jnp.where(~left & (side == -1), 0.5 * fa, fa)
+        side = jnp.where(left, 1, -1).astype(jnp.int8)
+        return (*_keep_sign((a, fa), (b, fb), c, fc, left), side, c)
+
+    def point(self, state):
+        return state[-1]
 
 
-class AndersonBjorck(AbstractBracketSolver):
+class AndersonBjorck(AbstractRootSolver):
     """False position with the Anderson-Bjorck scaling of a stalled end's value.
 
     Keeps a sign-changing bracket; when the new point lands on the same side as the last
@@ -106,46 +209,59 @@ class AndersonBjorck(AbstractBracketSolver):
     """
 
     iterations: int = eqx.field(static=True, default=3)
+    unroll: int | bool | None = eqx.field(static=True, default=None)
+    needs_bracket: ClassVar[bool] = True
 
-    def solve(self, fn, a, b, fa, fb, *, dfn=None, s_vertex=None):
-        c = _secant_point(a, b, fa, fb)
+    def init(self, fn, a, b, fa, fb, dfn, s_vertex):
         side = jnp.zeros(jnp.shape(fa), jnp.int8)
-        for _ in range(self.iterations):
-            c = _secant_point(a, b, fa, fb)
-            fc = fn(c)
-            left = fc * fa > 0  # c replaces a (f(a) and f(c) have the same sign)
-            # scale the value kept at the end that survives a second time in a row
-            m_b = 1 - fc / jnp.where(fa != 0, fa, 1)  # c replaced a again: scale f(b)
-            m_a = 1 - fc / jnp.where(fb != 0, fb, 1)  # c replaced b again: scale f(a)
-            m_b = jnp.where(m_b > 0, m_b, 0.5)
-            m_a = jnp.where(m_a > 0, m_a, 0.5)
-            fb = jnp.where(left & (side == 1), m_b * fb, fb)
-            fa = jnp.where(~left & (side == -1), m_a * fa, fa)
-            side = jnp.where(left, 1, -1).astype(jnp.int8)
-            a, fa = jnp.where(left, c, a), jnp.where(left, fc, fa)
-            b, fb = jnp.where(left, b, c), jnp.where(left, fb, fc)
-        return c
+        return a, b, fa, fb, side, _secant_point(a, b, fa, fb)
+
+    def step(self, fn, dfn, state):
+        a, b, fa, fb, side, _ = state
+        c = _secant_point(a, b, fa, fb)
+        fc = fn(c)
+        left = fc * fa > 0  # c replaces a (f(a) and f(c) have the same sign)
+        # scale the value kept at the end that survives a second time in a row
+        m_b = 1 - fc / jnp.where(fa != 0, fa, 1)  # c replaced a again: scale f(b)
+        m_a = 1 - fc / jnp.where(fb != 0, fb, 1)  # c replaced b again: scale f(a)
+        m_b = jnp.where(m_b > 0, m_b, 0.5)
+        m_a = jnp.where(m_a > 0, m_a, 0.5)
+        fb = jnp.where(left & (side == 1), m_b * fb, fb)
+        fa = jnp.where(~left & (side == -1), m_a * fa, fa)
+        side = jnp.where(left, 1, -1).astype(jnp.int8)
+        return (*_keep_sign((a, fa), (b, fb), c, fc, left), side, c)
+
+    def point(self, state):
+        return state[-1]
 
 
-class Bisection(AbstractBracketSolver):
+class Bisection(AbstractRootSolver):
     """Bisection with a fixed iteration count: halves the bracket each step.
 
     Returns the secant point of the final bracket (one more evaluation for the tracer).
     """
 
     iterations: int = eqx.field(static=True, default=20)
+    unroll: int | bool | None = eqx.field(static=True, default=None)
+    needs_bracket: ClassVar[bool] = True
 
-    def solve(self, fn, a, b, fa, fb, *, dfn=None, s_vertex=None):
-        for _ in range(self.iterations):
-            c = 0.5 * (a + b)
-            fc = fn(c)
-            left = fc * fa > 0
-            a, fa = jnp.where(left, c, a), jnp.where(left, fc, fa)
-            b, fb = jnp.where(left, b, c), jnp.where(left, fb, fc)
-        return _secant_point(a, b, fa, fb)
+    def init(self, fn, a, b, fa, fb, dfn, s_vertex):
+        return a, b, fa, fb
+
+    def step(self, fn, dfn, state):
+        a, b, fa, fb = state
+        c = 0.5 * (a + b)
+        fc = fn(c)
+        return _keep_sign((a, fa), (b, fb), c, fc, fc * fa > 0)
+
+    def point(self, state):
+        return _secant_point(*state)
 
 
-class Newton(AbstractBracketSolver):
+NEWTON_STARTS = ("vertex", "bracket")
+
+
+class Newton(AbstractRootSolver):
     """Plain Newton iterations s <- s - f / f' (unsafeguarded, as peers use it).
 
     `start="vertex"`: from the ray's crossing of the vertex tangent plane, no bracket (the
@@ -155,27 +271,30 @@ class Newton(AbstractBracketSolver):
 
     iterations: int = eqx.field(static=True, default=4)
     start: str = eqx.field(static=True, default="vertex")
+    unroll: int | bool | None = eqx.field(static=True, default=None)
+
+    def __check_init__(self):
+        if self.start not in NEWTON_STARTS:
+            raise ValueError(f"Newton start must be 'vertex' or 'bracket', got {self.start!r}")
 
     @property
-    def needs_bracket(self) -> bool:  # type: ignore[override]
+    def needs_bracket(self) -> bool:
         return self.start == "bracket"
 
-    def solve(self, fn, a, b, fa, fb, *, dfn=None, s_vertex=None):
-        if self.start == "vertex":
-            s = s_vertex
-        elif self.start == "bracket":
-            s = _secant_point(a, b, fa, fb)
-        else:
-            raise ValueError(f"Newton start must be 'vertex' or 'bracket', got {self.start!r}")
-        for _ in range(self.iterations):
-            f, df = dfn(s)
-            s = s - safe_div(f, df)
+    def init(self, fn, a, b, fa, fb, dfn, s_vertex):
+        return s_vertex if self.start == "vertex" else _secant_point(a, b, fa, fb)
+
+    def step(self, fn, dfn, s):
+        f, df = dfn(s)
+        return s - safe_div(f, df)
+
+    def point(self, s):
         return s
 
 
 SOLVERS = {
     "false_position": lambda k: FalsePosition(k),
-    "illinois": lambda k: FalsePosition(k, illinois=True),
+    "illinois": lambda k: Illinois(k),
     "anderson_bjorck": lambda k: AndersonBjorck(k),
     "bisection": lambda k: Bisection(k),
     "newton_vertex": lambda k: Newton(k, start="vertex"),
@@ -183,7 +302,7 @@ SOLVERS = {
 }
 
 
-def make_solver(name: str, iterations: int) -> AbstractBracketSolver:
+def make_solver(name: str, iterations: int) -> AbstractRootSolver:
     """A solver by name (`SOLVERS`) with `iterations` fixed iterations."""
     if name not in SOLVERS:
         raise ValueError(f"unknown solver {name!r} (known: {', '.join(SOLVERS)})")

@@ -34,6 +34,8 @@ import jax
 import jax.numpy as jnp
 
 from jaxbokeh._arrays import safe_div
+from jaxbokeh.lens._system import SurfaceParams
+from jaxbokeh.solvers._proxy import RIM_EXTENSION
 from jaxbokeh.surfaces._sag import sag_and_slope
 from jaxbokeh.trace import _status as st
 
@@ -109,20 +111,28 @@ def _cylinder(px, py, dx, dy, radius):
     return s_in, s_out
 
 
-def asphere_hit(o, d, surf, solver, tol, implicit=True):
+def asphere_hit(
+    o, d, surf: SurfaceParams, solver, tol, implicit=True, certify=True, *, iterates=False
+):
     """Hit distance t, g = (dz/dr)/r at the hit, and a status code, on an asphere.
 
-    `surf` is (c, k, even, odd, proxy_c, proxy_lo, proxy_hi[, (proxy_bend, r_out)]) with
-    r_out = semi-diameter x `jaxbokeh.solvers._proxy.RIM_EXTENSION`, the outer radius of
-    the curvature envelope `proxy_bend`; `tol` (mm) bounds the final Newton step for a
-    converged ray. With the envelope (and a bracketing solver) a converged hit that cannot
-    be certified as the ray's first crossing is `AMBIGUOUS`. `implicit=False`
-    differentiates through the solver's iterations instead of stopping them (for
-    benchmarks of the two gradient treatments).
+    `o`, `d`: tuples (x, y, z) of ray origins and directions in the surface's local frame
+    (mm); `surf`: the surface (`LensSystem.surface(i)`, `jaxbokeh.lens.surface_params`);
+    `tol` (mm) bounds the final Newton step for a converged ray. With `certify` the bracket
+    is clipped to the cylinder r <= r_out = semi-diameter x
+    `jaxbokeh.solvers._proxy.RIM_EXTENSION`, over which the curvature envelope
+    `proxy_bend` holds, and (with a bracketing solver) a converged hit that cannot be
+    certified as the ray's first crossing is `AMBIGUOUS`. `implicit=False` differentiates
+    through the solver's iterations instead of stopping them (for benchmarks of the two
+    gradient treatments). `iterates=True` returns the hit after each of the solver's
+    iterations, stacked along a new first axis (`AbstractRootSolver.iterates`: one pass
+    measures every count, `jaxbokeh.tune_lens`).
     """
     stop = jax.lax.stop_gradient if implicit else (lambda x: x)
-    c, k, even, odd, pc, plo, phi = surf[:7]
-    bend = surf[7] if len(surf) > 7 else None  # (curvature envelope, its outer radius)
+    c, k, even, odd = surf.curvature, surf.conic, surf.even, surf.odd
+    pc, plo, phi = surf.proxy_curvature, surf.proxy_lo, surf.proxy_hi
+    # (curvature envelope, its outer radius)
+    bend = (surf.proxy_bend, surf.semi_diameter * RIM_EXTENSION) if certify else None
     ox, oy, oz = o
     dx, dy, dz = d
     zero = jnp.zeros_like(pc)
@@ -154,7 +164,8 @@ def asphere_hit(o, d, surf, solver, tol, implicit=True):
     fa, fb = fn(lo), fn(hi)
     bracketed = ends & (fa <= 0) & (fb >= 0)
     s_vertex = stop(-pz / jnp.where(dz != 0, dz, 1))  # crossing of the vertex plane z = 0
-    s0 = stop(solver.solve(fn, lo, hi, fa, fb, dfn=dfn, s_vertex=s_vertex))
+    run = solver.iterates if iterates else solver.solve
+    s0 = stop(run(fn, lo, hi, fa, fb, dfn=dfn, s_vertex=s_vertex))
     if not solver.needs_bracket:  # e.g. Newton from the vertex plane: its own test decides
         bracketed = jnp.ones_like(bracketed)
     val, der = f(s0, *args)

@@ -25,9 +25,8 @@ from jax.sharding import Mesh, PartitionSpec as P
 
 from jaxbokeh._arrays import safe_div
 from jaxbokeh.glass._dispersion import basis_index, ndvd_coefficients, wavelength_basis
-from jaxbokeh.lens._system import LensSystem
-from jaxbokeh.solvers._false_position import AbstractBracketSolver, FalsePosition
-from jaxbokeh.solvers._proxy import RIM_EXTENSION
+from jaxbokeh.lens._system import LensSystem, SurfaceParams
+from jaxbokeh.solvers._false_position import AbstractRootSolver, FalsePosition
 from jaxbokeh.trace import _status as st
 from jaxbokeh.trace._intersect import asphere_hit, conic_normal_slope, quadric_hit
 from jaxbokeh.trace._rays import Rays, TraceResult
@@ -57,11 +56,10 @@ def _refract(d, nrm, mu):
     return (mu * dx + a * nx, mu * dy + a * ny, mu * dz + a * nz), tir
 
 
-def _hit(o, d, surf, solvers, tol, hit_options):
-    c, k, even, odd, pc, plo, phi, pb, asph, iters, tol_s = surf
+def _hit(o, d, surf: SurfaceParams, solvers, tol, hit_options):
     implicit, certify = hit_options
-    geometry = (c, k, even, odd, pc, plo, phi) + ((pb,) if certify else ())
-    tol = jnp.where(tol_s > 0, tol_s, tol)  # a tuned lens's own per-surface tolerance
+    c, k = surf.curvature, surf.conic
+    tol = jnp.where(surf.tolerance > 0, surf.tolerance, tol)  # a tuned lens's own tolerance
 
     def closed_form(_):
         t, found = quadric_hit(o, d, c, k)
@@ -69,22 +67,23 @@ def _hit(o, d, surf, solvers, tol, hit_options):
         return t, g, jnp.where(found, st.OK, st.MISSED)
 
     def with_solver(solver):
-        return lambda _: asphere_hit(o, d, geometry, solver, tol, implicit)
+        return lambda _: asphere_hit(o, d, surf, solver, tol, implicit, certify)
 
     if len(solvers) == 1:
         iterative = with_solver(solvers[0])
     else:  # per-surface iteration counts: solvers[j] runs j + 1 iterations
         branches = [with_solver(s) for s in solvers]
-        index = jnp.clip(iters - 1, 0, len(solvers) - 1)
+        index = jnp.clip(surf.iterations - 1, 0, len(solvers) - 1)
         iterative = lambda _: jax.lax.switch(index, branches, None)  # noqa: E731
-    return jax.lax.cond(asph, iterative, closed_form, None)
+    return jax.lax.cond(surf.aspheric, iterative, closed_form, None)
 
 
 def _step(solver, tol, record, hit_options, basis, stop, carry, surf):
     # fail = status + 8 (surface + 1) of the first failure, 0 while the ray is alive
     x, y, z, dx, dy, dz, opl, fail, index, n1, trans = carry
     stop_index, aperture, grinder, barrel = stop
-    c, k, even, odd, pc, plo, phi, pb, asph, iters, tol_s, sd, t_prev, medium, vertex = surf
+    surf, t_prev, medium, vertex = surf
+    sd = surf.semi_diameter
     if basis is None:  # monochromatic: the index after the surface, evaluated once
         n2 = medium
     else:  # per ray: catalog formula or the n_d/V_d model n = a + b / lambda^2 + c / lambda^4
@@ -94,8 +93,7 @@ def _step(solver, tol, record, hit_options, basis, stop, carry, surf):
         n2 = jnp.where(cat, basis_index(glass, lam2, powers), n_model)
     z = z - t_prev
     o, d = (x, y, z), (dx, dy, dz)
-    surf_hit = (c, k, even, odd, pc, plo, phi, (pb, sd * RIM_EXTENSION), asph, iters, tol_s)
-    t, g, code = _hit(o, d, surf_hit, solver, tol, hit_options)
+    t, g, code = _hit(o, d, surf, solver, tol, hit_options)
     hx, hy, hz = x + t * dx, y + t * dy, z + t * dz
     r2 = hx * hx + hy * hy
     outside = r2 > sd * sd  # outside the clear aperture wins over a hit behind the ray
@@ -229,12 +227,7 @@ def _trace_chunk(
     )
     zero = jnp.zeros((1,), dtype)
     t_prev = jnp.concatenate([zero, lens.thickness[:-1]])
-    xs = (
-        lens.curvature, lens.conic, lens.even, lens.odd, lens.proxy_curvature, lens.proxy_lo,
-        lens.proxy_hi, lens.proxy_bend, lens.aspheric, lens.iterations, lens.tolerance,
-        lens.semi_diameter,
-        t_prev, medium, lens.vertices,
-    )  # fmt: skip
+    xs = (lens.surface_params(), t_prev, medium, lens.vertices)
     implicit, remat, unroll, certify = options
     step = lambda cr, s: _step(  # noqa: E731
         solver,
@@ -292,7 +285,7 @@ def _grinder_table(grinder, num_surfaces):
 def trace(
     lens: LensSystem,
     rays: Rays,
-    solver: AbstractBracketSolver | None = None,
+    solver: AbstractRootSolver | None = None,
     *,
     record_path: bool = False,
     tolerance: float | None = None,

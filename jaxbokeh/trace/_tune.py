@@ -31,7 +31,8 @@ import numpy as np
 from jaxbokeh.lens._paraxial import paraxial
 from jaxbokeh.lens._system import LensSystem
 from jaxbokeh.solvers._false_position import FalsePosition
-from jaxbokeh.solvers._proxy import RIM_EXTENSION
+from jaxbokeh.surfaces._coefficients import powers_from_arrays
+from jaxbokeh.surfaces._numpy_sag import sag_slope_numpy
 from jaxbokeh.trace._intersect import asphere_hit
 from jaxbokeh.trace._rays import Rays
 from jaxbokeh.trace._trace import MAX_TUNED_ITERATIONS, trace
@@ -72,24 +73,8 @@ class TuneReport:
         }
 
 
-class _EveryCount(FalsePosition):
-    """False position returning every iterate, stacked (count, rays): one pass measures
-    all iteration counts (the tracer's Newton step broadcasts over the first axis). The
-    iterates are recorded from `FalsePosition.solve` itself, so they are its own."""
-
-    def solve(self, fn, a, b, fa, fb, *, dfn=None, s_vertex=None):
-        seen = []
-
-        def record(c):
-            seen.append(c)
-            return fn(c)
-
-        super().solve(record, a, b, fa, fb, dfn=dfn, s_vertex=s_vertex)
-        return jnp.stack(seen)
-
-
-def _sample_rays(lens: LensSystem, fields, grid: int, wavelength_nm: float) -> Rays:
-    px = paraxial(lens.astype(jnp.float64) if jax.config.jax_enable_x64 else lens, wavelength_nm)
+def _sample_rays(lens: LensSystem, fields, grid: int, wavelength_nm: float, aim_dtype) -> Rays:
+    px = paraxial(lens if aim_dtype is None else lens.astype(aim_dtype), wavelength_nm)
     epd, z_ep = float(px.epd), float(px.entrance_pupil_z)
     h = np.linspace(-0.55 * epd, 0.55 * epd, grid)
     x, y = np.meshgrid(h, h)
@@ -108,40 +93,18 @@ def _sample_rays(lens: LensSystem, fields, grid: int, wavelength_nm: float) -> R
     return Rays(np.concatenate(o), np.concatenate(d), wavelength_nm, dtype=dtype)
 
 
-def _poly_numpy(r, even, odd):
-    z = np.zeros_like(r)
-    dz = np.zeros_like(r)  # dz/dr
-    for j, a in enumerate(even):
-        p = 2 * (j + 1)
-        z += a * r**p
-        dz += p * a * r ** (p - 1)
-    for j, a in enumerate(odd):
-        p = 2 * j + 1
-        z += a * r**p
-        dz += p * a * r ** (p - 1) if p > 1 else a
-    return z, dz
-
-
-def _sag_numpy(r, c, k, even, odd):
-    arg = np.maximum(1 - (1 + k) * c * c * r * r, 1e-300)
-    root = np.sqrt(arg)
-    z = c * r * r / (1 + root)
-    dz = c * r / root
-    pz, pdz = _poly_numpy(r, even, odd)
-    return z + pz, dz + pdz
-
-
-def _polish(o, d, t, c, k, even, odd, steps=8):
-    """Float64 Newton on f(t) = z(t) - sag(r(t)) from the solver's hit t."""
+def _polish(o, d, t, c, k, powers, steps=8):
+    """Float64 Newton on f(t) = z(t) - sag(r(t)) from the solver's hit t (a step that is
+    not finite, beyond the conic's domain, is not taken)."""
     o, d, t = (np.asarray(a, np.float64) for a in (o, d, t))
     for _ in range(steps):
         p = o + t[:, None] * d
-        r = np.hypot(p[:, 0], p[:, 1])
-        z, dzdr = _sag_numpy(r, c, k, even, odd)
-        drdt = np.where(r > 0, (p[:, 0] * d[:, 0] + p[:, 1] * d[:, 1]) / np.maximum(r, 1e-300), 0)
+        z, g = sag_slope_numpy(c, k, powers, np.hypot(p[:, 0], p[:, 1]))
         f = p[:, 2] - z
-        df = d[:, 2] - dzdr * drdt
-        t = t - np.where(df != 0, f / np.where(df != 0, df, 1), 0)
+        df = d[:, 2] - g * (p[:, 0] * d[:, 0] + p[:, 1] * d[:, 1])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            step = f / df
+        t = t - np.where(np.isfinite(step), step, 0)
     return t
 
 
@@ -175,6 +138,7 @@ def tune_lens(
     field_deg: float | None = None,
     grid: int = 11,
     wavelength_nm: float = 587.5618,
+    aim_dtype=None,
 ) -> tuple[LensSystem, TuneReport]:
     """Choose each asphere's iteration count (or conic stand-in) for an image tolerance.
 
@@ -185,6 +149,8 @@ def tune_lens(
         field_deg: largest field angle of the sample: beams every 2 deg from 0 to it
             (default 60; beams that do not reach the image drop out).
         grid: each beam has about pi/4 grid^2 rays over 1.1 x the entrance pupil.
+        aim_dtype: dtype of the paraxial data that aims the beams at the entrance pupil
+            (default the lens's; e.g. jnp.float64 for a float32 lens in an x64 session).
 
     Returns:
         The tuned lens (`tuned`, per-surface `iterations`, aspheres within tolerance of
@@ -198,7 +164,7 @@ def tune_lens(
     # of which the beams that reach the image are the sample
     top = 60.0 if field_deg is None else float(field_deg)
     fields = tuple(float(f) for f in np.linspace(0.0, top, int(top // 2) + 1))
-    rays = _sample_rays(lens, fields, grid, wavelength_nm)
+    rays = _sample_rays(lens, fields, grid, wavelength_nm, aim_dtype)
     solver = FalsePosition(MAX_TUNED_ITERATIONS)
     run = lambda l: trace(l, rays, solver, record_path=True)  # noqa: E731
     base = run(lens)
@@ -212,9 +178,10 @@ def tune_lens(
     dtype = lens.dtype
     counts = range(1, MAX_TUNED_ITERATIONS + 1)
     # every count in one pass (the k-th iterate of false position is FalsePosition(k)'s
-    # answer); the tuned trace's convergence test is the surface's own tolerance
+    # answer; the tracer's Newton step broadcasts over the stacked counts); the tuned
+    # trace's convergence test is the surface's own tolerance
     all_counts = jax.jit(
-        lambda o, d, surf, tol: asphere_hit(o, d, surf, _EveryCount(MAX_TUNED_ITERATIONS), tol)
+        lambda o, d, surf, tol: asphere_hit(o, d, surf, solver, tol, iterates=True)
     )
     sens_all = _sensitivities(lens, run, base, asph, valid)
     choices = []
@@ -222,9 +189,10 @@ def tune_lens(
     tolerances = np.zeros(lens.num_surfaces)
     as_conic = np.zeros(lens.num_surfaces, bool)
     for i in asph:
-        c, k, even, odd = c_all[i], k_all[i], even_all[i], odd_all[i]
+        c, k = c_all[i], k_all[i]
+        powers = powers_from_arrays(even_all[i], odd_all[i])
         r = np.linspace(0.0, sd_all[i], 2049)
-        departure = float(np.max(np.abs(_poly_numpy(r, even, odd)[0])))
+        departure = float(np.max(np.abs(sag_slope_numpy(0.0, 0.0, powers, r)[0])))
         sens = sens_all[int(i)]
         tol_i = tol_img / sens if sens > 0 else 1e-3
         tol_i = min(tol_i, 1e-3)
@@ -239,17 +207,12 @@ def tune_lens(
             as_conic[i] = True
             continue
         o_j, d_j = (tuple(jnp.asarray(a[:, m], dtype) for m in range(3)) for a in (start, d))
-        surf = tuple(
-            jnp.asarray(v, dtype)
-            for v in (c, k, even, odd, lens.proxy_curvature[i], lens.proxy_lo[i],
-                      lens.proxy_hi[i])
-        ) + ((lens.proxy_bend[i], lens.semi_diameter[i] * RIM_EXTENSION),)  # fmt: skip
-        t_all, _, code_all = all_counts(o_j, d_j, surf, jnp.asarray(tol_i, dtype))
+        t_all, _, code_all = all_counts(o_j, d_j, lens.surface(i), jnp.asarray(tol_i, dtype))
         ts = {kk: np.asarray(t_all[kk - 1], np.float64) for kk in counts}
         all_ok = {kk: bool(np.all(np.asarray(code_all[kk - 1]) == 0)) for kk in counts}
         o64 = np.stack([np.asarray(a, np.float64) for a in o_j], -1)
         d64 = np.stack([np.asarray(a, np.float64) for a in d_j], -1)
-        t_ref = _polish(o64, d64, ts[MAX_TUNED_ITERATIONS], c, k, even, odd)
+        t_ref = _polish(o64, d64, ts[MAX_TUNED_ITERATIONS], c, k, powers)
         z_ref = o64[:, 2] + t_ref * d64[:, 2]
         errors = {kk: float(np.max(np.abs(o64[:, 2] + t * d64[:, 2] - z_ref)))
                   for kk, t in ts.items()}  # fmt: skip
