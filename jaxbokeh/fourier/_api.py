@@ -19,13 +19,14 @@ METHODS = ("chirp", "matrix", "direct", "dfrft")
 
 
 def _order(alpha, dtype) -> Array:
-    """The order in the tables' dtype (`table_dtype`: float64 whenever x64 is on, even for
-    complex64 data). Rounding a = 1.3 to float32 alone shifts the phase of Hermite-Gauss
-    mode n by n pi/2 x 4.8e-8, 3e-5 rad at n = 400 on a 1024 grid."""
+    """The order in the tables' dtype (`table_dtype`: the wider of the data's and the
+    order's, so a float64 order is not rounded for complex64 data). Rounding a = 1.3 to
+    float32 alone shifts the phase of Hermite-Gauss mode n by n pi/2 x 4.8e-8, 3e-5 rad at
+    n = 400 on a 1024 grid."""
     alpha = jnp.asarray(alpha)
     if alpha.shape != ():
         raise ValueError(f"the order must be a scalar, got shape {alpha.shape}")
-    return alpha.astype(table_dtype(dtype))
+    return alpha.astype(table_dtype(dtype, alpha.dtype))
 
 
 def _last_axis(x: Array, alpha: Array, method: str, oversample: int) -> Array:

@@ -94,7 +94,8 @@ def _tables(n: int, beta: Array, cdtype) -> tuple[Array, ...]:
     chirp coef = -tan(phi/2) at j = 2m (even) and 2m + 1 (odd), kernel coef = csc(phi)
     at the lags 2d and 2d - 1 of the two polyphase convolutions.
     """
-    co = coefficients(jnp.asarray(beta).astype(table_dtype(cdtype)))
+    beta = jnp.asarray(beta)
+    co = coefficients(beta.astype(table_dtype(cdtype, beta.dtype)))
     m = np.arange(n) - n // 2
     d = np.arange(2 * n)
     d = np.where(d < n, d, d - 2 * n)  # lag (in output samples) of each circular slot

@@ -44,15 +44,22 @@ def real_dtype(dtype) -> np.dtype:
     return np.dtype(jnp.finfo(dtype).dtype)
 
 
-def table_dtype(dtype) -> np.dtype:
-    """Real dtype for the O(N) tables (chirps, kernel): the widest float JAX has enabled.
+def table_dtype(dtype, order_dtype=None) -> np.dtype:
+    """Real dtype for the O(N) tables (chirps, kernel): the wider of the data's real dtype
+    and the order's (a floating order; an integer order does not widen).
 
-    Chirp phases reach ~N radians at the grid edge, so in float32 their rounding alone is
-    ~1e-4 rad at N = 1024; the tables are 1-D, so computing them in float64 (when x64 is
-    enabled) costs nothing against the N^2 data path, which keeps the input's dtype.
+    The dtype follows the inputs, never a global flag: float32 data with a float32 order
+    gives float32 tables, and a float64 order (under x64, a Python float is one) float64
+    tables for any data. The tables are 1-D, so float64 costs nothing against the N^2
+    data path, which keeps the input's dtype; chirp phases reach ~N radians at the grid
+    edge, and with float32 tables the relative L2 error of a complex64 transform is about
+    twice that with float64 ones (3-4e-7 against 2e-7 on the closed forms of
+    tests/test_frft.py at N = 256 and 1024).
     """
-    widest = np.dtype(jax.dtypes.canonicalize_dtype(np.float64))
-    return max(real_dtype(dtype), widest, key=lambda d: d.itemsize)
+    data = real_dtype(dtype)
+    if order_dtype is None or not jnp.issubdtype(order_dtype, jnp.floating):
+        return data
+    return max(data, np.dtype(order_dtype), key=lambda d: d.itemsize)
 
 
 def as_complex(x) -> Array:
