@@ -14,12 +14,17 @@ import pytest
 
 import jaxbokeh as jb
 from jaxbokeh.grinder import GrinderParams, grinder_surface, transmission
-from jaxbokeh.io import ImageError, load_dust_image, write_exr, write_png
-from jaxbokeh.io._lens_io import load_lens
-from jaxbokeh.io._render_config import RenderConfigError, load_render_config
-from jaxbokeh.io._render_run import build_grinder, render_config, setup_render
+from jaxbokeh.io import (
+    ImageError,
+    RenderConfigError,
+    load_dust_image,
+    load_render_config,
+    load_scene,
+    scene_from_config,
+    write_exr,
+    write_png,
+)
 from jaxbokeh.render import entrance_grid
-from jaxbokeh.render._bokeh import entrance_plane_z
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 SINGLET = ROOT / "configs" / "lenses" / "planoconvex_hyperboloid.yaml"  # flat stop, R 12 mm
@@ -104,18 +109,17 @@ def test_dust_image_dims_the_flux_by_its_mean_opacity(tmp_path):
     taken away is the dark quadrant's: it lands where the plain trace sends those rays."""
     (tmp_path / "dust").mkdir()
     _png(tmp_path / "dust" / "quad.png", _dark_quadrant())
-    plain_setup = setup_render(load_render_config(_config(tmp_path)), jnp.float64)
-    plain, _ = render_config(plain_setup, progress=False)
-    dusty_cfg = load_render_config(_config(tmp_path, _grinder_block("dust/quad.png")))
-    dusty_setup = setup_render(dusty_cfg, jnp.float64)
-    dusty, _ = render_config(dusty_setup, progress=False)
+    plain_scene = load_scene(_config(tmp_path), dtype=jnp.float64)
+    plain = np.asarray(jb.render_scene(plain_scene)[0])
+    dusty_scene = load_scene(_config(tmp_path, _grinder_block("dust/quad.png")), dtype=jnp.float64)
+    dusty = np.asarray(jb.render_scene(dusty_scene)[0])
     # traced: the same entrance grid as the renders, weights x transmission of arrived rays
-    lens, light = plain_setup.lens, plain_setup.light
-    grid = entrance_grid(light, plain_setup.window, 64, entrance_plane_z(lens), LAMBDA,
+    lens, light = plain_scene.focused_lens(), plain_scene.light.point_light()
+    grid = entrance_grid(light, plain_scene.window, 64, plain_scene.z_plane, LAMBDA,
                          jnp.float64)  # fmt: skip
     flux = []
-    for grinder in (None, dusty_setup.grinder):
-        res = jb.trace(lens, grid.rays, aperture=plain_setup.aperture, grinder=grinder)
+    for grinder in (None, dusty_scene.grinder.surfaces_for(dusty_scene.focused_lens())):
+        res = jb.trace(lens, grid.rays, aperture=plain_scene.aperture, grinder=grinder)
         flux.append(
             float(jnp.sum(jnp.where(res.valid, res.transmission, 0) * grid.weights.ravel()))
         )
@@ -123,7 +127,7 @@ def test_dust_image_dims_the_flux_by_its_mean_opacity(tmp_path):
     assert abs(dusty.sum() / plain.sum() - 0.75) < 5e-3, dusty.sum() / plain.sum()
     # orientation on the sensor: the centroid of the removed light against the image of
     # the dark quadrant's centroid (-4R / 3 pi, +4R / 3 pi) by the plain trace
-    sensor = plain_setup.sensor
+    sensor = plain_scene.sensor
     h, w = plain.shape
     pitch = float(sensor.pitch)
     xs = float(sensor.centre[0]) + (np.arange(w) + 0.5 - w / 2) * pitch
@@ -143,8 +147,7 @@ def test_dust_image_config_errors_name_file_key_and_value(tmp_path):
         return load_render_config(_config(tmp_path, _grinder_block(image)))
 
     def build(image):
-        cfg = parse(image)
-        return build_grinder(cfg, load_lens(cfg.lens, jnp.float64))
+        return scene_from_config(parse(image), jnp.float64)
 
     cfg_file = str(tmp_path / "r.yaml")
     key = "grinder.params.dust_image"

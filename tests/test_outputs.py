@@ -8,17 +8,26 @@ import dataclasses
 import json
 import os
 import pathlib
-import types
 
 import numpy as np
 import pytest
 from _lenses import write_plate
 
-import jaxbokeh.io._render_run as run
+import jaxbokeh.io
 from jaxbokeh.cli import main
-from jaxbokeh.io import InputError, OutputError, read_image, write_exr, write_png
+from jaxbokeh.io import (
+    InputError,
+    OutputError,
+    RenderConfigError,
+    load_render_config,
+    load_scene,
+    output_paths,
+    read_image,
+    write_exr,
+    write_png,
+    write_render,
+)
 from jaxbokeh.io._outputs import atomic_paths, check_output_dir, check_output_file, strict_json
-from jaxbokeh.io._render_config import RenderConfigError, load_render_config
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 PLANO = ROOT / "configs" / "lenses" / "planoconvex_hyperboloid.yaml"
@@ -113,19 +122,26 @@ def test_strict_json():
 
 
 # ----------------------------------------------------------------------------------------
-# render outputs (a fake set-up: no lens is traced)
+# render outputs (a real scene of 8^2 rays on a 6 x 6 sensor: its probe is all that is traced)
 
 
-def _setup(tmp_path, name="bokeh", png=None):
-    cfg = types.SimpleNamespace(
-        path=tmp_path / "r.yaml", name=name, lens=PLANO, rays=8,
-        png=png or {"exposure": None, "percentile": 99.9},
-    )  # fmt: skip
-    sensor = types.SimpleNamespace(shape=(6, 6), pitch=0.01, centre=(0.0, 0.0))
-    return run.RenderSetup(
-        cfg, types.SimpleNamespace(thickness=np.array([1.0, 50.0])), None, None, sensor,
-        (-1.0, 1.0, -1.0, 1.0), None, types.SimpleNamespace(passed=10, probed=20),
-    )  # fmt: skip
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    """(scene, info): the scene of a tiny config in a directory of its own (named `r.yaml`,
+    as messages show it, so each test's tmp_path holds only what the test wrote) and the
+    `RenderInfo` of a render of it; the tests write `_image()` as its image."""
+    where = tmp_path_factory.mktemp("config")
+    scene = load_scene(_config(where, sensor="{pixels: 6}", rays="8"))
+    _, info = jaxbokeh.render_scene(scene)
+    return scene, info
+
+
+def _scene(scene, name="bokeh", percentile=None):
+    """`scene` with another output name or PNG percentile (past the config reader's checks)."""
+    source = dataclasses.replace(scene.source, name=name)
+    if percentile is not None:
+        source = dataclasses.replace(source, png_percentile=percentile)
+    return dataclasses.replace(scene, source=source)
 
 
 def _image():
@@ -135,41 +151,46 @@ def _image():
     return a
 
 
-def test_write_render_all_three_non_negative_strict_json(tmp_path):
+def test_write_render_all_three_non_negative_strict_json(tmp_path, small):
     out = tmp_path / "out"
-    s = run.write_render(_setup(tmp_path), _image(), out, 1.0)
+    s = write_render(_scene(small[0]), _image(), small[1], out, 1.0)
     assert _files(out) == ["bokeh.exr", "bokeh.json", "bokeh.png"]
     exr = read_image(out / "bokeh.exr")
     assert exr.min() == 0 and exr[0, 0] == 0 and exr.max() == np.float32(4.5e-3)
     meta = _strict_loads((out / "bokeh.json").read_text())
     assert meta == s and meta["exr"] == str(out / "bokeh.exr") and meta["seconds"] == 1.0
+    assert meta["sensor_pixels"] == [6, 6] and meta["rays"] == 8 and meta["frft"] is None
 
 
-def test_write_render_png_failure_leaves_nothing(tmp_path, monkeypatch):
+def test_write_render_png_failure_leaves_nothing(tmp_path, monkeypatch, small):
+    """The disk fills while the PNG is put in place (after the EXR was written)."""
     out = tmp_path / "out"
+    replace = os.replace
 
-    def fail(path, codes):
-        raise OSError(28, "No space left on device", str(path))
+    def full(src, dst):
+        if os.fspath(dst).endswith(".png"):
+            raise OSError(28, "No space left on device", os.fspath(dst))
+        replace(src, dst)
 
-    monkeypatch.setattr(run, "write_png_codes", fail)
+    monkeypatch.setattr(os, "replace", full)
     with pytest.raises(OutputError, match=rf"^{out / 'bokeh.png'}: cannot write: No space left"):
-        run.write_render(_setup(tmp_path), _image(), out)
+        write_render(_scene(small[0]), _image(), small[1], out)
     assert _files(out) == []  # the EXR written before is not left behind
 
 
-def test_write_render_bad_png_settings_before_any_file(tmp_path):
+def test_write_render_bad_png_settings_before_any_file(tmp_path, small):
     out = tmp_path / "out"
-    bad = _setup(tmp_path, png={"exposure": None, "percentile": 150})
+    bad = _scene(small[0], percentile=150)
     with pytest.raises(RenderConfigError, match=r"r\.yaml: png: percentile must lie in \[0, 100\]"):
-        run.write_render(bad, _image(), out)
+        write_render(bad, _image(), small[1], out)
     assert not out.exists()
 
 
 @pytest.mark.parametrize("name", ["../escape", "/tmp/abs", "sub/x"])
-def test_render_name_stays_inside_out(tmp_path, name):
+def test_render_name_stays_inside_out(tmp_path, name, small):
     out = tmp_path / "out"
     with pytest.raises(OutputError, match=r"r\.yaml: name: .* would lie outside"):
-        run.write_render(_setup(tmp_path, name=name), _image(), out)
+        write_render(_scene(small[0], name=name), _image(), small[1], out)
     assert _files(tmp_path) == []
 
 
@@ -196,7 +217,7 @@ def test_render_afocal_lens_is_a_focus_error(tmp_path, distance):
     plate = write_plate(tmp_path)
     path = _config(tmp_path, plate, focus=f"{{object_distance_mm: {distance}}}")
     with pytest.raises(RenderConfigError, match=r"r\.yaml: focus: the paraxial focus .* no real"):
-        run.setup_render(load_render_config(path))
+        load_scene(path)
 
 
 def test_render_errors_name_the_config(tmp_path, capsys):
@@ -217,7 +238,9 @@ def test_render_unwritable_out_before_any_work(tmp_path, capsys, monkeypatch):
     def never(*args, **kwargs):
         raise AssertionError("set-up ran before the output check")
 
-    monkeypatch.setattr(run, "setup_render", never)
+    # the command reads these names from jaxbokeh.io when it runs
+    monkeypatch.setattr(jaxbokeh.io, "scene_from_config", never)
+    monkeypatch.setattr(jaxbokeh.io, "load_scene", never)
     afile = tmp_path / "afile"
     afile.write_text("")
     config = _config(tmp_path)
@@ -230,14 +253,14 @@ def test_render_unwritable_out_before_any_work(tmp_path, capsys, monkeypatch):
 
 def test_output_paths_resolve_inside_out(tmp_path):
     cfg = load_render_config(_config(tmp_path))
-    exr, png, meta = run.output_paths(cfg, tmp_path / "o")
+    exr, png, meta = output_paths(cfg, tmp_path / "o")
     assert (exr.name, png.name, meta.name) == ("pc.exr", "pc.png", "pc.json")
     sneaky = dataclasses.replace(cfg, name="../pc")  # past the config reader's own check
     with pytest.raises(OutputError, match=r"would lie outside"):
-        run.output_paths(sneaky, tmp_path / "o")
+        output_paths(sneaky, tmp_path / "o")
     (tmp_path / "o" / "pc.png").mkdir(parents=True)
     with pytest.raises(OutputError, match=r"pc\.png: output file is a directory"):
-        run.output_paths(cfg, tmp_path / "o")
+        output_paths(cfg, tmp_path / "o")
 
 
 def test_inputerror_is_the_base():

@@ -11,9 +11,13 @@ import numpy as np
 import pytest
 
 import jaxbokeh as jb
-from jaxbokeh.io import read_image
-from jaxbokeh.io._render_config import RenderConfigError, load_render_config
-from jaxbokeh.io._render_run import render_config, setup_render, write_render
+from jaxbokeh.io import (
+    RenderConfigError,
+    load_render_config,
+    load_scene,
+    read_image,
+    write_render,
+)
 from jaxbokeh.render import (
     CircularAperture,
     PointLight,
@@ -115,18 +119,18 @@ def test_cats_eye_off_axis_from_the_lens_clear_apertures():
 
 
 def test_render_from_a_shipped_config_writes_exr_and_png(tmp_path):
-    cfg = load_render_config(BOKEH / "canon_rf50_on_axis.yaml", rays=64)
-    setup = setup_render(cfg)
-    image, seconds = render_config(setup, progress=False)
-    summary = write_render(setup, image, tmp_path, seconds)
+    scene = load_scene(BOKEH / "canon_rf50_on_axis.yaml", rays=64)
+    image, info = jb.render_scene(scene)
+    image = np.asarray(image, np.float32)
+    summary = write_render(scene, image, info, tmp_path)
     assert np.isfinite(image).all() and image.max() > 0
     assert image.min() >= -1e-6 * image.max()  # float32 rounding of exact coverage only
     assert summary["nonzero_fraction"] > 0.2
-    exr = read_image(tmp_path / f"{cfg.name}.exr")
+    exr = read_image(tmp_path / f"{scene.name}.exr")
     # written non-negative: the float32 rounding below 0 is stored as +0, the rest bit for bit
     np.testing.assert_array_equal(exr.reshape(image.shape), np.where(image <= 0, 0, image))
     assert exr.min() == 0
-    png = read_image(tmp_path / f"{cfg.name}.png")
+    png = read_image(tmp_path / f"{scene.name}.png")
     assert png.shape[:2] == image.shape and png.max() > 0.9
 
 
@@ -160,14 +164,11 @@ def test_finite_light_delivers_its_solid_angle():
 def test_frft_block_rings_the_edge_and_keeps_the_flux(tmp_path):
     path = _write(tmp_path, f"lens: {RF50}\nfocus: {{object_distance_mm: 2000.0}}\n"
                             "sensor: {pixels: 128}\nrays: 64\nfrft: {alpha: auto}\n")  # fmt: skip
-    cfg = load_render_config(path)
-    setup = setup_render(cfg)
-    rung, _ = render_config(setup, progress=False)
-    order = setup.notes["frft"]
-    assert 0.01 < order["alpha"] < 0.5 and order["blur_diameter_mm"] > 0  # 0.04 at 128 px
-    plain_cfg = load_render_config(_write(tmp_path, path.read_text().replace(
-        "frft: {alpha: auto}\n", "")))  # fmt: skip
-    plain, _ = render_config(setup_render(plain_cfg), progress=False)
+    rung, info = jb.render_scene(load_scene(path))
+    assert 0.01 < float(info.frft_alpha) < 0.5 and float(info.blur_diameter_mm) > 0  # 0.04
+    plain, _ = jb.render_scene(load_scene(_write(tmp_path, path.read_text().replace(
+        "frft: {alpha: auto}\n", ""))))  # fmt: skip
+    rung, plain = np.asarray(rung, np.float64), np.asarray(plain, np.float64)
     assert abs(rung.sum() / plain.sum() - 1) < 1e-4  # energy kept (Parseval + rescale)
     assert np.abs(rung - plain).sum() > 1e-3 * plain.sum()  # it does something
     assert np.isfinite(rung).all() and rung.min() >= -1e-6 * rung.max()
@@ -185,13 +186,14 @@ def test_grinder_block_changes_the_texture_and_zero_amplitude_does_not(tmp_path)
     rings = "grinder: {resolution: 256, params: {rings: 20, ring_amplitude: 5.0}}\n"
     images = {}
     for key, extra in (("plain", ""), ("zero", zero), ("rings", rings)):
-        cfg = load_render_config(_write(tmp_path, base + extra))
-        images[key], _ = render_config(setup_render(cfg), progress=False)
+        image, _ = jb.render_scene(load_scene(_write(tmp_path, base + extra)))
+        images[key] = np.asarray(image)
     plain = images["plain"]
     np.testing.assert_array_equal(images["zero"], plain)
     assert np.abs(images["rings"] - plain).sum() > 1e-3 * plain.sum()
     assert np.isfinite(images["rings"]).all()
     with pytest.raises(RenderConfigError, match="grinder.params.ring_colour"):
         load_render_config(_write(tmp_path, base + "grinder: {params: {ring_colour: 1}}\n"))
-    with pytest.raises(RenderConfigError, match="grinder.surfaces"):
-        setup_render(load_render_config(_write(tmp_path, base + "grinder: {surfaces: [99]}\n")))
+    path = _write(tmp_path, base + "grinder: {surfaces: [99]}\n")
+    with pytest.raises(RenderConfigError, match=rf"^{path}: grinder\.surfaces: 99: no such"):
+        load_scene(path)
