@@ -29,7 +29,7 @@ def _cmd_glass(args) -> int:
     import jax
 
     jax.config.update("jax_enable_x64", True)
-    from jaxbokeh.io._glass_catalog import GlassError, find_glass
+    from jaxbokeh.io import GlassError, find_glass, show_value
 
     catalogs = tuple(args.catalogs.split(",")) if args.catalogs else None
     try:
@@ -37,8 +37,6 @@ def _cmd_glass(args) -> int:
     except GlassError as e:
         print(f"jaxbokeh: error: {e}", file=sys.stderr)
         return 1
-    from jaxbokeh.io._errors import show_value
-
     waves = args.wavelength_nm or [587.5618]
     problems = [
         f"--wavelength-nm must be > 0, got {show_value(w)}"

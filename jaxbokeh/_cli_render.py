@@ -6,7 +6,7 @@ import pathlib
 import sys
 import time
 
-from jaxbokeh.io._render_config import RAYS_MAX, RAYS_MIN
+from jaxbokeh.io import RAYS_MAX, RAYS_MIN
 
 DEFAULT_RENDER = (
     pathlib.Path(__file__).resolve().parent.parent / "configs" / "bokeh" / "sony_fe55_on_axis.yaml"

@@ -17,9 +17,14 @@ import pathlib
 import sys
 import time
 
-from jaxbokeh.io._errors import InputError, show_value
-from jaxbokeh.io._lens_io import WAVELENGTH_RANGE_NM, wavelength_problem
-from jaxbokeh.io._render_config import RAYS_MAX, SOLVER_ITERATIONS_MAX
+from jaxbokeh.io import (
+    RAYS_MAX,
+    SOLVER_ITERATIONS_MAX,
+    WAVELENGTH_RANGE_NM,
+    InputError,
+    show_value,
+    wavelength_problem,
+)
 
 DEFAULT_LENS = (
     pathlib.Path(__file__).resolve().parent.parent
@@ -137,8 +142,7 @@ def _lens_summary(
         jax.config.update("jax_enable_x64", True)
     import numpy as np
 
-    from jaxbokeh.io import load_prescription
-    from jaxbokeh.io._lens_io import index_problem
+    from jaxbokeh.io import index_problem, load_prescription
     from jaxbokeh.lens import lens_from_prescription
 
     pres = load_prescription(path)  # read and validated once
@@ -205,7 +209,7 @@ def _cmd_info(args) -> int:
     pitch = args.pixel_pitch_um if args.tune else None
     s = _lens_summary(args.lens, args.x64, args.wavelength_nm, args.object_distance, pitch)
     if args.json:
-        from jaxbokeh.io._outputs import strict_json
+        from jaxbokeh.io import strict_json
 
         # strict JSON: an infinite value (afocal EFL, pupil at infinity) is null, never NaN
         print(json.dumps(strict_json(s), indent=2, default=str, allow_nan=False))
@@ -325,10 +329,10 @@ def _cmd_trace(args) -> int:
     problems = _trace_problems(args)
     if problems:
         return _usage("trace", problems)
-    from jaxbokeh.io._outputs import atomic_paths, check_output_file
+    from jaxbokeh.io import atomic_paths, check_output_file
 
     out = check_output_file(args.out, "--out")  # before any work
-    from jaxbokeh._parallel import use_cpu_cores
+    from jaxbokeh import use_cpu_cores
 
     use_cpu_cores()  # one host device per core (no effect once JAX has started)
     import jax
@@ -338,8 +342,7 @@ def _cmd_trace(args) -> int:
     import jax.numpy as jnp
     import numpy as np
 
-    from jaxbokeh.io import load_prescription, load_rays
-    from jaxbokeh.io._lens_io import MAX_RAYS
+    from jaxbokeh.io import MAX_RAYS, load_prescription, load_rays
     from jaxbokeh.lens import lens_from_prescription
     from jaxbokeh.solvers import make_solver
     from jaxbokeh.trace import Rays, collimated_grid, status, trace
@@ -441,7 +444,7 @@ def _cmd_draw(args) -> int:
     problems += _in_range("--dpi", args.dpi, *DPI_RANGE)
     if problems:
         return _usage("draw", problems)
-    from jaxbokeh.io._outputs import atomic_paths, check_output_file
+    from jaxbokeh.io import atomic_paths, check_output_file
 
     out = check_output_file(args.out, "-o")  # before any work
     import jax
@@ -450,8 +453,7 @@ def _cmd_draw(args) -> int:
         jax.config.update("jax_enable_x64", True)
     import jax.numpy as jnp
 
-    from jaxbokeh.io import load_prescription
-    from jaxbokeh.io._plot import MatplotlibMissing, lens_figure
+    from jaxbokeh.io import MatplotlibMissing, lens_figure, load_prescription
     from jaxbokeh.lens import lens_from_prescription
     from jaxbokeh.trace import focus
 
@@ -494,8 +496,12 @@ def _cmd_draw(args) -> int:
 def _cmd_convert(args) -> int:
     import yaml
 
-    from jaxbokeh.io import load_prescription, prescription_to_mapping
-    from jaxbokeh.io._outputs import atomic_paths, check_output_file
+    from jaxbokeh.io import (
+        atomic_paths,
+        check_output_file,
+        load_prescription,
+        prescription_to_mapping,
+    )
 
     problems = _problem(pathlib.Path(args.out).suffix.lower() in (".yaml", ".yml"),
                         "OUT must be a .yaml file", args.out)  # fmt: skip

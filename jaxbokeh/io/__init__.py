@@ -1,5 +1,8 @@
 """Reading and writing formats: prescriptions, Zemax files, lenses, rays, render configs and
-scenes (`load_scene`), image files (OpenImageIO) and render outputs (`write_render`).
+scenes (`load_scene`), image files (OpenImageIO) and render outputs (`write_render`); the
+bounded YAML reader (`read_yaml`), the vendor glass catalogs (`find_glass`), lens drawings
+(matplotlib, `lens_figure`) and the checks and atomic writes of output files (`atomic_paths`,
+`strict_json`).
 
 May import: jaxbokeh._arrays, jaxbokeh.glass, jaxbokeh.surfaces, jaxbokeh.solvers, jaxbokeh.lens,
 jaxbokeh.trace, jaxbokeh.grinder, jaxbokeh.render, jaxbokeh.fourier, jaxbokeh.scene (and jax,
@@ -8,6 +11,16 @@ formats only: what it reads becomes a Scene or a lens, and no numerics live here
 """
 
 from jaxbokeh.io._errors import InputError, OutputError, show_value
+from jaxbokeh.io._glass_catalog import (
+    VENDORS,
+    CatalogGlass,
+    GlassError,
+    catalog_glasses,
+    catalog_names,
+    find_glass,
+    glass_from_file,
+    is_plain_match,
+)
 from jaxbokeh.io._image import (
     ImageError,
     auto_exposure,
@@ -20,7 +33,24 @@ from jaxbokeh.io._image import (
     write_exr,
     write_png,
 )
-from jaxbokeh.io._lens_io import RaysFileError, load_lens, load_rays
+from jaxbokeh.io._lens_io import (
+    MAX_RAYS,
+    WAVELENGTH_RANGE_NM,
+    RaysFileError,
+    index_problem,
+    load_lens,
+    load_rays,
+    wavelength_problem,
+)
+from jaxbokeh.io._outputs import atomic_paths, check_output_dir, check_output_file, strict_json
+from jaxbokeh.io._plot import (
+    MatplotlibMissing,
+    default_fields,
+    draw_lens,
+    element_outlines,
+    lens_figure,
+    meridional_fan,
+)
 from jaxbokeh.io._prescription import (
     GlassWarning,
     Prescription,
@@ -31,6 +61,9 @@ from jaxbokeh.io._prescription import (
     prescription_to_mapping,
 )
 from jaxbokeh.io._render_config import (
+    RAYS_MAX,
+    RAYS_MIN,
+    SOLVER_ITERATIONS_MAX,
     ApertureConfig,
     FocusConfig,
     FrftConfig,
@@ -52,12 +85,17 @@ from jaxbokeh.io._scene_io import (
     scene_from_config,
     write_render,
 )
-from jaxbokeh.io._zemax import ZemaxError, parse_zmx, read_zmx
+from jaxbokeh.io._yaml import YamlDocument, YamlError, parse_yaml, read_yaml
+from jaxbokeh.io._zemax import ZemaxError, decode_zmx, parse_zmx, read_zmx
 
 __all__ = [
     "InputError",
     "OutputError",
     "show_value",
+    "atomic_paths",
+    "check_output_dir",
+    "check_output_file",
+    "strict_json",
     "GlassWarning",
     "ImageError",
     "auto_exposure",
@@ -69,23 +107,44 @@ __all__ = [
     "tonemap",
     "write_exr",
     "write_png",
+    "MAX_RAYS",
     "Prescription",
     "PrescriptionError",
     "RaysFileError",
     "SurfaceSpec",
+    "WAVELENGTH_RANGE_NM",
+    "index_problem",
     "load_lens",
     "load_prescription",
     "load_rays",
     "parse_prescription",
     "prescription_to_mapping",
+    "wavelength_problem",
+    "CatalogGlass",
+    "GlassError",
+    "VENDORS",
+    "catalog_glasses",
+    "catalog_names",
+    "find_glass",
+    "glass_from_file",
+    "is_plain_match",
+    "MatplotlibMissing",
+    "default_fields",
+    "draw_lens",
+    "element_outlines",
+    "lens_figure",
+    "meridional_fan",
     "ApertureConfig",
     "FocusConfig",
     "FrftConfig",
     "GrinderConfig",
     "LightConfig",
     "PngConfig",
+    "RAYS_MAX",
+    "RAYS_MIN",
     "RenderConfig",
     "RenderConfigError",
+    "SOLVER_ITERATIONS_MAX",
     "SensorConfig",
     "SolverConfig",
     "config_mapping",
@@ -96,7 +155,12 @@ __all__ = [
     "save_scene",
     "scene_from_config",
     "write_render",
+    "YamlDocument",
+    "YamlError",
+    "parse_yaml",
+    "read_yaml",
     "ZemaxError",
+    "decode_zmx",
     "parse_zmx",
     "read_zmx",
 ]

@@ -45,6 +45,7 @@ __all__ = [
     "CatalogGlass",
     "GlassError",
     "VENDORS",
+    "catalog_glasses",
     "catalog_names",
     "find_glass",
     "glass_from_file",
@@ -124,6 +125,13 @@ def catalog_names(vendor: str | None = None) -> list[tuple[str, str]]:
     idx = _index()
     vendors = VENDORS if vendor is None else (vendor.upper(),)
     return [(v, n) for v in vendors for n, _ in idx.get(v, [])]
+
+
+def catalog_glasses(vendor: str | None = None) -> list[CatalogGlass]:
+    """Every catalog glass parsed, or only one vendor's, in the order of `catalog_names`."""
+    idx = _index()
+    vendors = VENDORS if vendor is None else (vendor.upper(),)
+    return [glass_from_file(v, n, path) for v in vendors for n, path in idx.get(v, [])]
 
 
 def _floats(text, where: str) -> list[float]:
