@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from jax.test_util import check_grads
 
+from jaxbokeh._arrays import cast_floating
 from jaxbokeh.render._aperture import (
     CircularAperture,
     PolygonAperture,
@@ -204,10 +205,6 @@ def _all_grads(ap, x, y):
     return eqx.filter_grad(lambda args: jnp.sum(args[0].transmission(args[1], args[2])))((ap, x, y))
 
 
-def _cast(ap, dtype):
-    return jax.tree_util.tree_map(lambda a: a.astype(dtype), ap)
-
-
 @pytest.mark.parametrize("dtype", DTYPES)
 def test_gradients_are_finite(dtype):
     """At the centre (the arcs' centre at curvature 1), vertices, edges, with and without
@@ -220,7 +217,7 @@ def test_gradients_are_finite(dtype):
     ]
     for ap, blades, rot, curv in cases:
         pts = jnp.asarray(_special_points(blades, rot, curv), dtype)
-        g_ap, gx, gy = _all_grads(_cast(ap, dtype), pts[:, 0], pts[:, 1])
+        g_ap, gx, gy = _all_grads(cast_floating(ap, dtype), pts[:, 0], pts[:, 1])
         for g in [gx, gy, *jax.tree_util.tree_leaves(g_ap)]:
             assert g.dtype == dtype
             assert bool(jnp.all(jnp.isfinite(g))), (ap, g)

@@ -110,3 +110,26 @@ def test_patent_lenses_have_no_ambiguous_rays(stem):
         for field in (0.0, 20.0):
             res = jb.trace(lens, jb.collimated_grid(lens, 24, field, fill=1.2))
             assert not np.any(np.asarray(res.status) == status.AMBIGUOUS)
+
+
+def test_surface_params_are_the_lens_rows():
+    """`LensSystem.surface(i)` is row i of every per-surface array the tracer scans, and a
+    hit on it agrees with the same surface built from its numbers (`surface_params`)."""
+    path = next(LENS_DIR.glob("nikon_z14-30*.yaml"))
+    lens = jb.load_lens(path, jnp.float64)
+    stacked = lens.surface_params()
+    i = int(np.nonzero(np.asarray(lens.aspheric))[0][0])
+    one = lens.surface(i)
+    for name in type(one).__dataclass_fields__:
+        np.testing.assert_array_equal(getattr(one, name), getattr(lens, name)[i])
+        assert getattr(stacked, name).shape[0] == lens.num_surfaces
+    powers = {2 * (j + 1): float(a) for j, a in enumerate(np.asarray(one.even)) if a}
+    built = surface_params(float(one.curvature), float(one.conic), powers,
+                           float(one.semi_diameter), jnp.float64)  # fmt: skip
+    np.testing.assert_allclose(built.proxy_lo, one.proxy_lo, rtol=1e-12)
+    o = tuple(jnp.asarray(v) for v in ([0.0, 1.0, 2.0], [0.0, 0.5, -1.0], [-5.0, -5.0, -5.0]))
+    d = tuple(jnp.asarray(v) for v in ([0.0, 0.0, 0.1], [0.0, 0.1, 0.0], [1.0, 1.0, 1.0]))
+    t1, _, c1 = asphere_hit(o, d, one, jb.FalsePosition(6), 1e-9)
+    t2, _, c2 = asphere_hit(o, d, built, jb.FalsePosition(6), 1e-9)
+    np.testing.assert_array_equal(c1, c2)
+    np.testing.assert_allclose(t1, t2, rtol=0, atol=1e-12)

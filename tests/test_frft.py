@@ -26,6 +26,7 @@ from jaxbokeh.fourier import (
     frft_matrix,
     parity,
 )
+from jaxbokeh.fourier._grid import table_dtype
 
 ALPHAS = [0.05, 0.1, 0.15, 0.2, 0.35, 0.5, 0.8, 1.0, 1.3, 1.7, -0.15, -1.3, -1.8, 3.15]
 GAUSSIANS = [(1.0, 0.0, 0.0), (0.25, 0.0, 0.0), (0.6 - 0.4j, 1.2, -0.8)]
@@ -79,6 +80,15 @@ def test_complex64_data_keeps_a_float64_order():
         out = frft(psi.astype(jnp.complex64), a)
         assert out.dtype == jnp.complex64
         assert rel(out, cf.hermite_gauss_frft(400, x, a)) <= 1e-6, a
+
+
+def test_table_dtype_follows_the_data_and_the_order():
+    """No global flag: the tables take the wider of the data's and the order's dtype."""
+    assert table_dtype(jnp.complex64, jnp.float32) == np.float32
+    assert table_dtype(jnp.float32) == np.float32
+    assert table_dtype(jnp.complex64, jnp.float64) == np.float64
+    assert table_dtype(jnp.complex128, jnp.float32) == np.float64
+    assert table_dtype(jnp.complex64, jnp.int32) == np.float32  # an integer order
 
 
 @pytest.mark.parametrize("n", [256, 1024])

@@ -8,7 +8,15 @@ from _lenses import make_lens, surface
 from hypothesis import given, strategies as st
 
 import jaxbokeh as jb
-from jaxbokeh.surfaces import sag, sag_and_slope, sag_parts_numpy, surface_normal
+from jaxbokeh.surfaces import (
+    coefficient_arrays,
+    powers_from_arrays,
+    sag,
+    sag_and_slope,
+    sag_parts_numpy,
+    sag_slope_numpy,
+    surface_normal,
+)
 from jaxbokeh.trace import status
 
 KINDS = {  # (c, k, even r^2.., odd r^1..), semi-diameter
@@ -53,15 +61,28 @@ def test_surface_contract(kind):
     )
     expected = np.stack([-gx, -gy, np.ones_like(gx)]) / np.sqrt(1 + gx**2 + gy**2)
     np.testing.assert_allclose(np.stack([np.asarray(v) for v in n]), expected, atol=1e-12)
-    # the JAX sag agrees with the float64 NumPy sag used offline (proxies, validation)
-    coeffs = {2 * (i + 1): float(a) for i, a in enumerate(even)}
-    coeffs |= {2 * i + 1: float(a) for i, a in enumerate(odd)}
-    np.testing.assert_allclose(
-        np.asarray(sag(jnp.asarray(r * r), c, k, even, odd)),
-        sag_parts_numpy(float(c), float(k), coeffs, r),
-        rtol=1e-13,
-        atol=1e-15,
-    )
+    # the JAX sag and slope agree with the float64 NumPy ones used offline (proxies,
+    # tuning, the reference oracle), and the coefficient rows survive the round trip
+    coeffs = powers_from_arrays(np.asarray(even), np.asarray(odd))
+    ev, od = coefficient_arrays([coeffs])
+    np.testing.assert_array_equal(ev[0], np.trim_zeros(np.asarray(even), "b"))
+    np.testing.assert_array_equal(od[0], np.trim_zeros(np.asarray(odd), "b"))
+    z_jax, g_jax = sag_and_slope(jnp.asarray(r * r), c, k, even, odd)
+    z_np, g_np = sag_slope_numpy(float(c), float(k), coeffs, r)
+    np.testing.assert_allclose(np.asarray(z_jax), z_np, rtol=1e-13, atol=1e-15)
+    np.testing.assert_allclose(np.asarray(g_jax), g_np, rtol=1e-12, atol=1e-14)
+    np.testing.assert_array_equal(sag_parts_numpy(float(c), float(k), coeffs, r), z_np)
+
+
+def test_numpy_sag_beyond_the_conic_domain():
+    c, k = 0.5, 0.0  # a sphere of radius 2: r = 3 lies beyond it
+    z, g = sag_slope_numpy(c, k, {4: 1e-3}, np.array([0.0, 1.0, 3.0]))
+    assert z[0] == 0.0 and np.isfinite(g[:2]).all()
+    assert z[2] == pytest.approx(c * 9 + 1e-3 * 81)  # the rim value: root clamped at 0
+    zn, gn = sag_slope_numpy(c, k, {4: 1e-3}, np.array([1.0, 3.0]), beyond="nan")
+    assert zn[0] == z[1] and np.isnan(zn[1]) and np.isnan(gn[1])
+    with pytest.raises(ValueError, match="beyond must be one of"):
+        sag_slope_numpy(c, k, {}, 1.0, beyond="clip")
 
 
 @pytest.mark.parametrize("kind", sorted(KINDS))
