@@ -439,7 +439,7 @@ def test_other_argument_limits(capsys, tmp_path, monkeypatch, command, args, fra
 
 
 def test_limits_are_stated_in_help(capsys):
-    from jaxbokeh.io._lens_io import WAVELENGTH_RANGE_NM
+    from jaxbokeh.io import WAVELENGTH_RANGE_NM
 
     helps = {}
     for command in ("trace", "draw", "render", "info"):
@@ -462,7 +462,7 @@ def test_glass_wavelength_checks(capsys):
 
 
 def test_wavelength_giving_an_impossible_index_is_refused():
-    from jaxbokeh.io._lens_io import wavelength_problem
+    from jaxbokeh.io import wavelength_problem
 
     lens = jaxbokeh.load_lens(LENSES / "pentax_dfa50_f1.4_US20190250367_ex1.yaml", jnp.float64)
     assert wavelength_problem(587.5618, lens) is None
@@ -541,12 +541,10 @@ def test_rays_values_that_overflow_float32_are_refused(capsys, tmp_path, bad):
 
 
 def test_rays_row_limit_and_text_npz(capsys, tmp_path, monkeypatch):
-    import jaxbokeh.io._lens_io as lens_io
-
     o, d = _write_rays(SPHERICAL, n_side=2)
     rays = tmp_path / "r.npz"
     np.savez(rays, origins=o, directions=d)
-    monkeypatch.setattr(lens_io, "MAX_RAYS", 3)
+    monkeypatch.setattr(jaxbokeh.io, "MAX_RAYS", 3)  # the limit the CLI passes to load_rays
     out = tmp_path / "o.npz"
     assert main(["trace", str(SPHERICAL), "--rays", str(rays), "--out", str(out)]) == 1
     err = capsys.readouterr().err

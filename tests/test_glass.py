@@ -14,7 +14,7 @@ import yaml
 import jaxbokeh as jb
 from jaxbokeh.cli import main
 from jaxbokeh.glass import C_LINE_NM, D_LINE_NM, F_LINE_NM, coefficient_index, ndvd_index
-from jaxbokeh.io._glass_catalog import VENDORS, GlassError, _index, find_glass, glass_from_file
+from jaxbokeh.io import VENDORS, GlassError, catalog_glasses, find_glass
 
 DATA = pathlib.Path(__file__).parent / "data"
 
@@ -22,7 +22,7 @@ DATA = pathlib.Path(__file__).parent / "data"
 @pytest.fixture(scope="module")
 def catalog():
     """Every glass of the six vendors that states n_d and V_d, with stacked coefficients."""
-    glasses = [glass_from_file(v, n, p) for v, lst in _index().items() for n, p in lst]
+    glasses = catalog_glasses()
     glasses = [g for g in glasses if g.nd is not None and g.vd is not None]
     return glasses, np.array([g.coefficients for g in glasses])
 
@@ -463,10 +463,10 @@ def _shipped_lens_files():
 @pytest.mark.parametrize("path", _shipped_lens_files(), ids=lambda p: p.stem)
 def test_shipped_lens_files_load_without_any_warning(path):
     """Every shipped lens loads silently (no GlassWarning filter in pyproject.toml): glasses
-    newer than the 2017 catalogs are marked not_in_catalogs in the data sheet."""
+    newer than the 2017 catalogs are marked not_in_catalogs in the data sheet. A GlassWarning
+    is given once per process, so the notes it is given for are checked too."""
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        jb.io._prescription._WARNED.clear()  # as in a fresh process
         p = jb.load_prescription(path)
         jb.lens_from_prescription(p, jnp.float64)
     assert not [n for n in p.notes if n.endswith("using the stated nd/vd")]

@@ -19,15 +19,18 @@ from jaxbokeh.io import (
     InputError,
     OutputError,
     RenderConfigError,
+    atomic_paths,
+    check_output_dir,
+    check_output_file,
     load_render_config,
     load_scene,
     output_paths,
     read_image,
+    strict_json,
     write_exr,
     write_png,
     write_render,
 )
-from jaxbokeh.io._outputs import atomic_paths, check_output_dir, check_output_file, strict_json
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 PLANO = ROOT / "configs" / "lenses" / "planoconvex_hyperboloid.yaml"

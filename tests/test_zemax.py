@@ -374,9 +374,7 @@ def test_malformed_lines_are_one_error_naming_line_surface_and_value(tmp_path, l
     assert main(["info", str(path)]) == 1  # the CLI prints it, no traceback
 
 
-def test_file_level_problems(tmp_path, monkeypatch):
-    import jaxbokeh.io._zemax as zmx
-
+def test_file_level_problems(tmp_path):
     raw = b"\xff\xfe" + _singlet().encode("utf-16-le")
     (tmp_path / "odd.zmx").write_bytes(raw + b"\x00")
     with pytest.raises(jb.io.ZemaxError, match=r"odd.zmx: UTF-16 file with an odd number of "
@@ -390,19 +388,19 @@ def test_file_level_problems(tmp_path, monkeypatch):
         jb.load_prescription(tmp_path / "dir.zmx")
     with pytest.raises(jb.io.ZemaxError, match=r"nope.zmx: cannot read file: No such file"):
         jb.load_prescription(tmp_path / "nope.zmx")
-    big = _write(tmp_path, _singlet(), "big.zmx")
-    monkeypatch.setattr(zmx, "MAX_BYTES", 100)
-    with pytest.raises(jb.io.ZemaxError, match=rf"big.zmx: file of {big.stat().st_size} bytes "
-                       r"is larger than the 100 bytes \(MAX_BYTES\)"):  # fmt: skip
+    big, limit = tmp_path / "big.zmx", 16 * 2**20  # MAX_BYTES: 16 MiB (README)
+    with open(big, "wb") as f:
+        f.truncate(limit + 1)  # sparse: refused by its size, never read
+    with pytest.raises(jb.io.ZemaxError, match=rf"big.zmx: file of {limit + 1} bytes "
+                       rf"is larger than the {limit} bytes \(MAX_BYTES\)"):  # fmt: skip
         jb.load_prescription(big)
 
 
 def test_the_number_of_surfaces_is_capped():
-    from jaxbokeh.io._zemax import MAX_SURFACES
-
-    blocks = "".join(f"SURF {i}\n  DISZ 1\n  DIAM 1\n" for i in range(MAX_SURFACES + 1))
-    with pytest.raises(jb.io.ZemaxError, match=rf"x.zmx: line {3 * MAX_SURFACES + 1}: more than "
-                       rf"{MAX_SURFACES} surfaces \(MAX_SURFACES"):  # fmt: skip
+    cap = 1000  # MAX_SURFACES (README)
+    blocks = "".join(f"SURF {i}\n  DISZ 1\n  DIAM 1\n" for i in range(cap + 1))
+    with pytest.raises(jb.io.ZemaxError, match=rf"x.zmx: line {3 * cap + 1}: more than "
+                       rf"{cap} surfaces \(MAX_SURFACES"):  # fmt: skip
         jb.io.parse_zmx(blocks, "x.zmx")
 
 
@@ -411,7 +409,7 @@ def test_a_file_cut_at_any_byte_is_the_whole_lens_or_an_error(which):
     """A truncated export never loads as another lens (the issue: a cut file loaded as a
     one-surface lens with EFL -inf): the only cuts that load end inside the image block, and
     they are the complete lens; every other cut is a ZemaxError."""
-    from jaxbokeh.io._zemax import decode_zmx
+    from jaxbokeh.io import decode_zmx
 
     text, enc = (_singlet(), "utf-8") if which == "singlet" else (REAL_EXPORT, "utf-16")
     raw = text.replace("\n", "\r\n").encode(enc)
