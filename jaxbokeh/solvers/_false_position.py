@@ -73,6 +73,31 @@ def _keep_sign(state_a, state_b, c, fc, left):
     return a, b, fa, fb
 
 
+def _sided_init(a, b, fa, fb):
+    """Bracket, the side (-1: b, 1: a, 0: none yet) the last point replaced, secant point."""
+    return a, b, fa, fb, jnp.zeros(jnp.shape(fa), jnp.int8), _secant_point(a, b, fa, fb)
+
+
+def _scaled_step(fn, state, scales):
+    """A false-position step that multiplies the value kept at the end that survives a
+    second time in a row by `scales(fa, fb, fc)` = (m_b, m_a) (Illinois, Anderson-Bjorck)."""
+    a, b, fa, fb, side, _ = state
+    c = _secant_point(a, b, fa, fb)
+    fc = fn(c)
+    left = fc * fa > 0  # c replaces a (f(a) and f(c) have the same sign)
+    m_b, m_a = scales(fa, fb, fc)
+    fb = jnp.where(left & (side == 1), m_b * fb, fb)  # c replaced a again: scale f(b)
+    fa = jnp.where(~left & (side == -1), m_a * fa, fa)  # c replaced b again: scale f(a)
+    side = jnp.where(left, 1, -1).astype(jnp.int8)
+    return (*_keep_sign((a, fa), (b, fb), c, fc, left), side, c)
+
+
+def _anderson_bjorck_scales(fa, fb, fc):
+    m_b = 1 - fc / jnp.where(fa != 0, fa, 1)
+    m_a = 1 - fc / jnp.where(fb != 0, fb, 1)
+    return jnp.where(m_b > 0, m_b, 0.5), jnp.where(m_a > 0, m_a, 0.5)
+
+
 class AbstractRootSolver(eqx.Module):
     """A fixed-iteration root finder of f on [a, b] (see the module docstring).
 
@@ -183,18 +208,10 @@ class Illinois(AbstractRootSolver):
     needs_bracket: ClassVar[bool] = True
 
     def init(self, fn, a, b, fa, fb, dfn, s_vertex):
-        side = jnp.zeros(jnp.shape(fa), jnp.int8)
-        return a, b, fa, fb, side, _secant_point(a, b, fa, fb)
+        return _sided_init(a, b, fa, fb)
 
     def step(self, fn, dfn, state):
-        a, b, fa, fb, side, _ = state
-        c = _secant_point(a, b, fa, fb)
-        fc = fn(c)
-        left = fc * fa > 0  # the root is in [c, b]: replace a
-        fb = jnp.where(left & (side == 1), 0.5 * fb, fb)
-        fa = jnp.where(~left & (side == -1), 0.5 * fa, fa)
-        side = jnp.where(left, 1, -1).astype(jnp.int8)
-        return (*_keep_sign((a, fa), (b, fb), c, fc, left), side, c)
+        return _scaled_step(fn, state, lambda fa, fb, fc: (0.5, 0.5))
 
     def point(self, state):
         return state[-1]
@@ -213,23 +230,10 @@ class AndersonBjorck(AbstractRootSolver):
     needs_bracket: ClassVar[bool] = True
 
     def init(self, fn, a, b, fa, fb, dfn, s_vertex):
-        side = jnp.zeros(jnp.shape(fa), jnp.int8)
-        return a, b, fa, fb, side, _secant_point(a, b, fa, fb)
+        return _sided_init(a, b, fa, fb)
 
     def step(self, fn, dfn, state):
-        a, b, fa, fb, side, _ = state
-        c = _secant_point(a, b, fa, fb)
-        fc = fn(c)
-        left = fc * fa > 0  # c replaces a (f(a) and f(c) have the same sign)
-        # scale the value kept at the end that survives a second time in a row
-        m_b = 1 - fc / jnp.where(fa != 0, fa, 1)  # c replaced a again: scale f(b)
-        m_a = 1 - fc / jnp.where(fb != 0, fb, 1)  # c replaced b again: scale f(a)
-        m_b = jnp.where(m_b > 0, m_b, 0.5)
-        m_a = jnp.where(m_a > 0, m_a, 0.5)
-        fb = jnp.where(left & (side == 1), m_b * fb, fb)
-        fa = jnp.where(~left & (side == -1), m_a * fa, fa)
-        side = jnp.where(left, 1, -1).astype(jnp.int8)
-        return (*_keep_sign((a, fa), (b, fb), c, fc, left), side, c)
+        return _scaled_step(fn, state, _anderson_bjorck_scales)
 
     def point(self, state):
         return state[-1]
