@@ -27,6 +27,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
+from jaxbokeh._arrays import cast_floating
 from jaxbokeh.fourier import fresnel_alpha, ringing
 from jaxbokeh.grinder import GrinderParams, grinder_surface
 from jaxbokeh.lens import LensSystem, paraxial
@@ -139,10 +140,7 @@ class Grinder(eqx.Module):
             if i not in chosen:
                 out.append(None)
                 continue
-            field = self.params.for_surface(i)
-            field = jax.tree.map(
-                lambda a: a.astype(lens.dtype) if eqx.is_inexact_array(a) else a, field
-            )
+            field = cast_floating(self.params.for_surface(i), lens.dtype)
             out.append(grinder_surface(field, lens.semi_diameter[i], self.resolution))
         return tuple(out)
 
