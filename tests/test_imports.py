@@ -61,8 +61,6 @@ PATH_LOADERS = {"spec_from_file_location", "SourceFileLoader", "run_path", "load
 KNOWN: set[tuple[str, str]] = set()  # file I/O in numerics: none
 # imports against the floors, each to be removed by issue 14 (a stale entry fails)
 KNOWN_LAYERING: set[tuple[str, str]] = {
-    # Prescription (a dataclass) moves to jaxbokeh/lens/_spec.py (shared/docs/SCENE_LAYOUT.md 3)
-    ("jaxbokeh/lens/_build.py", "imports jaxbokeh.io"),
     # RenderConfig, for typing only: the config blocks scene is built from live in io
     ("jaxbokeh/scene/_scene.py", "imports jaxbokeh.io"),
 }

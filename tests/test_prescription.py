@@ -8,6 +8,7 @@ import copy
 import dataclasses
 import math
 import pathlib
+import pickle
 import warnings
 
 import pytest
@@ -120,6 +121,23 @@ def test_real_file_metadata_and_clipping_note():
     assert len(q.notes) == 1 and "surfaces[19] and surfaces[20]" in q.notes[0]
     assert "clipped" in q.notes[0]
     assert q.surfaces[19].semi_diameter == q.surfaces[20].semi_diameter < 16.48
+
+
+def test_prescription_types_are_lens_data_named_in_io_too():
+    """The data types live in jaxbokeh.lens (lens needs nothing from io); jaxbokeh and
+    jaxbokeh.io name the same classes, and a pickle written when they lived in
+    jaxbokeh.io._prescription still loads, to an equal prescription."""
+    for name in ("Prescription", "SurfaceSpec", "GlassWarning"):
+        cls = getattr(jaxbokeh.lens, name)
+        assert cls.__module__ == "jaxbokeh.lens._spec"
+        assert getattr(jaxbokeh.io, name) is cls
+    assert jaxbokeh.Prescription is jaxbokeh.lens.Prescription
+    assert jaxbokeh.SurfaceSpec is jaxbokeh.lens.SurfaceSpec
+    p = load_prescription(CONFIG_LENSES / "us8427765_ex1_compact_f2.1.yaml")
+    text = pickle.dumps(p, protocol=0)  # text opcodes: module and class name on their own lines
+    assert text.count(b"jaxbokeh.lens._spec\n") == 2  # Prescription, SurfaceSpec (memoized)
+    old = text.replace(b"jaxbokeh.lens._spec\n", b"jaxbokeh.io._prescription\n")
+    assert pickle.loads(old) == p == pickle.loads(text)
 
 
 # ----------------------------------------------------------------------------------------

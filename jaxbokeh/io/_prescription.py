@@ -1,10 +1,12 @@
-"""Lens data sheets (YAML): reading, eager validation, and the plain-Python prescription.
+"""Lens data sheets (YAML): reading and eager validation into a `Prescription`.
 
 The format is documented in the README ("Lens prescriptions"). Units are millimetres;
 surfaces are listed from the object side to the image side; `thickness` is the axial
 distance to the next surface (for the last surface: to the image plane); `material` is
 the medium after the surface. Every problem found in a file is collected and reported in
-one `PrescriptionError` naming the file, the key path and the offending value.
+one `PrescriptionError` naming the file, the key path and the offending value. The data
+types (`Prescription`, `SurfaceSpec`, `GlassWarning`) live in `jaxbokeh.lens._spec`; they are
+named here too, where they were first defined.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import numpy as np
 
 from jaxbokeh.io._errors import InputError, show_value
 from jaxbokeh.io._yaml import YamlError, read_yaml, yaml_number
+from jaxbokeh.lens import GlassWarning, Prescription, SurfaceSpec
 
 __all__ = [
     "GlassWarning",
@@ -59,11 +62,6 @@ _MAX_POWER = 30
 MAX_MAGNITUDE = 1e18  # |number| in a data sheet: its square stays inside float32 (3.4e38)
 
 
-class GlassWarning(UserWarning):
-    """Glass names that were not used (unknown, or contradicting the stated n_d): the lens
-    loaded with the stated n_d/V_d instead (`glass_source: auto`)."""
-
-
 _WARNED: set[str] = set()  # GlassWarning texts already given in this process
 
 
@@ -95,54 +93,6 @@ class PrescriptionError(InputError):
         lines = [f"{source}: {p}" for p in self.problems]
         head = f"{len(self.problems)} problem(s) in lens prescription {source}:"
         super().__init__("\n".join([head, *lines]))
-
-
-@dataclasses.dataclass(frozen=True)
-class SurfaceSpec:
-    """One refracting (or dummy) surface as written in a data sheet; lengths in mm."""
-
-    radius: float | None
-    thickness: float
-    nd: float = 1.0
-    vd: float | None = None
-    semi_diameter: float = math.inf
-    conic: float = 0.0
-    aspheric: Mapping[int, float] = dataclasses.field(default_factory=dict)
-    stop: bool = False
-    label: str = ""
-    glass: str | None = None  # glass name as written in the data sheet
-    catalog_glass: str | None = None  # 'VENDOR:NAME' it resolved to (None: nd/vd model)
-    dispersion: tuple[float, ...] | None = None  # its 15 coefficients (jaxbokeh.glass)
-    fallback_nd_vd: bool = False  # nd/vd only for an unresolved name (Zemax GLAS semantics)
-    not_in_catalogs: bool = False  # the sheet says: name not in the catalogs, nd/vd are the data
-
-    @property
-    def curvature(self) -> float:
-        return 0.0 if self.radius is None else 1.0 / self.radius
-
-    @property
-    def is_aspheric(self) -> bool:
-        return any(v != 0.0 for v in self.aspheric.values())
-
-
-@dataclasses.dataclass(frozen=True)
-class Prescription:
-    """A validated lens prescription: surfaces from object to image, all lengths in mm."""
-
-    name: str
-    surfaces: tuple[SurfaceSpec, ...]
-    source: str = "<mapping>"
-    object_index: float = 1.0
-    metadata: Mapping[str, Any] = dataclasses.field(default_factory=dict)
-    notes: tuple[str, ...] = ()  # adjustments made while loading (e.g. clipped apertures)
-    glass_source: str = "auto"
-    glass_catalogs: tuple[str, ...] | None = None
-    solver: tuple[str, int] | None = None  # (method, iterations) the lens asks to be traced with
-    barrel: tuple[tuple[float, float], ...] = ()  # mechanical stops (z_mm, radius_mm), see README
-
-    @property
-    def stop_index(self) -> int:
-        return next(i for i, s in enumerate(self.surfaces) if s.stop)
 
 
 def load_prescription(path: str | pathlib.Path) -> Prescription:

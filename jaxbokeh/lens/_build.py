@@ -3,18 +3,15 @@
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import jax.numpy as jnp
 import numpy as np
 
 from jaxbokeh.glass._dispersion import constant_coefficients
+from jaxbokeh.lens._spec import Prescription
 from jaxbokeh.lens._system import LensSystem, SurfaceParams
 from jaxbokeh.solvers._proxy import BEND_KNOTS, build_proxy
 from jaxbokeh.surfaces._coefficients import coefficient_arrays, powers_from_arrays
-
-if TYPE_CHECKING:  # a plain dataclass; the numerics never import the file layer
-    from jaxbokeh.io._prescription import Prescription
 
 __all__ = ["lens_from_prescription", "rebuild_proxies", "surface_params"]
 
