@@ -23,6 +23,9 @@ SMOKE = ROOT / "configs" / "experiments" / "smoke"
 SCRIPTS = sorted(p.stem for p in EXPERIMENTS.glob("*.py") if p.stem != "common")
 # the entry points (`python experiments/NAME.py [CONFIG]`): those started by common.start
 ENTRY = [s for s in SCRIPTS if "common.start(" in (EXPERIMENTS / f"{s}.py").read_text()]
+# entry points without a smoke run, and why
+NO_SMOKE = {"compare_renders": "renders every bokeh config at two commits (a git worktree)"}
+SMOKED = [s for s in ENTRY if s not in NO_SMOKE]
 
 
 def _experiment(name: str, config: pathlib.Path, out: pathlib.Path, timeout=600):
@@ -38,6 +41,7 @@ def test_every_script_has_a_config_and_a_smoke_config():
     assert {"bench_trace", "solver_pareto", "solver_stress"} <= set(ENTRY)
     for name in ENTRY:
         assert (ROOT / "configs" / "experiments" / f"{name}.yaml").is_file(), name
+    for name in SMOKED:
         assert (SMOKE / f"{name}.yaml").is_file(), name
 
 
@@ -81,7 +85,7 @@ def test_solver_pareto_smoke(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ENTRY)
+@pytest.mark.parametrize("name", SMOKED)
 def test_every_script_runs_its_smoke_config(name, tmp_path):
     _experiment(name, SMOKE / f"{name}.yaml", tmp_path)
     assert any(tmp_path.iterdir()), f"{name} wrote nothing"
