@@ -2,7 +2,7 @@
 
 Pure like the numerics it studies (no files, no printing; the scripts in `experiments/`
 read configs and lens files, loop, time, print and write): the root-finder studies
-(`solver_pareto_*`, the stress set), the example dust image, an independent float64
+(`pareto_*`, the stress set), the example dust image, an independent float64
 reference tracer (`jaxbokeh.study.reference_tracer`) and the adapters that feed a
 `Prescription` to the peer tracers (`jaxbokeh.study.optiland_peer`,
 `jaxbokeh.study.rayoptics_peer`; each imports its peer inside its functions, so nothing
@@ -18,7 +18,6 @@ from jaxbokeh.study import optiland_peer, rayoptics_peer, reference_tracer
 from jaxbokeh.study._dust_image import dust_image
 from jaxbokeh.study._solver_pareto import (
     TOLERANCE as PARETO_TOLERANCE,
-    LoopBisection,
     ParetoSetup,
     build_cases as pareto_cases,
     compile_all as pareto_compile,
@@ -47,7 +46,6 @@ __all__ = [
     "PARETO_TOLERANCE",
     "STRESS_COUNTS",
     "STRESS_SET_KEYS",
-    "LoopBisection",
     "ParetoSetup",
     "classify",
     "classify_lens",

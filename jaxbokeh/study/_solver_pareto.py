@@ -35,7 +35,6 @@ from jaxbokeh.study import reference_tracer as ref
 
 __all__ = [
     "TOLERANCE",
-    "LoopBisection",
     "ParetoSetup",
     "arriving_rays",
     "build_cases",
@@ -130,40 +129,17 @@ def surface_tuple(lens, i, ne, no, dtype=None):
     return jax.tree_util.tree_map(cast, s)
 
 
-class LoopBisection:
-    """`jaxbokeh.Bisection`'s steps in a `fori_loop` (60 unrolled steps take ~25 s to
-    compile); the solver interface that `asphere_hit` uses (`solve`, `needs_bracket`)."""
-
-    needs_bracket = True
-
-    def __init__(self, iterations: int):
-        self.iterations = iterations
-
-    def solve(self, fn, a, b, fa, fb, *, dfn=None, s_vertex=None):
-        import jax
-        import jax.numpy as jnp
-
-        def body(_, state):
-            a, b, fa, fb = state
-            c = 0.5 * (a + b)
-            fc = fn(c)
-            left = fc * fa > 0
-            a, fa = jnp.where(left, c, a), jnp.where(left, fc, fa)
-            return a, jnp.where(left, b, c), fa, jnp.where(left, fb, fc)
-
-        a, b, fa, fb = jax.lax.fori_loop(0, self.iterations, body, (a, b, fa, fb))
-        den = jnp.where(fb != fa, fb - fa, 1)
-        return jnp.where(fb != fa, a - fa * (b - a) / den, 0.5 * (a + b))
-
-
 def reference_fn(cfg: ParetoSetup):
+    """The float64 reference root, jitted: `reference_bisections` bisection steps in the
+    sphere-proxy bracket, then `reference_newton` Newton steps; (t, status, last step mm)."""
     import jax
     import jax.numpy as jnp
 
+    import jaxbokeh as jb
     from jaxbokeh.surfaces import sag_and_slope
     from jaxbokeh.trace import asphere_hit
 
-    solver = LoopBisection(cfg.reference_bisections)
+    solver = jb.Bisection(cfg.reference_bisections)  # rolled in a lax.scan: compiles fast
 
     def fn(o, d, surf):
         t, _, code = asphere_hit(o, d, surf, solver, 1e-9, certify=False)
