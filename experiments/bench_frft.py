@@ -194,23 +194,19 @@ def _ratio(rows, n):
 
 def block_sweep(n, repeats, log) -> list[dict]:
     """`frft` along the last axis of an n x n complex64 array at alpha 0.15 for several
-    values of `jaxbokeh.fourier._chirp.BLOCK_ELEMS` (n x n: the whole array at once)."""
+    row-block sizes (`frft(..., block_elems=)`; n x n: the whole array at once)."""
     import jax
     import jax.numpy as jnp
 
-    from jaxbokeh.fourier import _chirp, frft
+    from jaxbokeh.fourier import frft
 
     x = jnp.asarray(_problem(n, 0.15)[0])
-    default, rows = _chirp.BLOCK_ELEMS, []
-    try:
-        for elems in (n, 4096, 8192, 16384, 65536, n * n):
-            _chirp.BLOCK_ELEMS = elems
-            jax.clear_caches()  # `frft` is jitted: retrace with the new block size
-            t, _ = _timed(lambda: frft(x, 0.15), repeats, jax.block_until_ready)
-            rows.append(dict(n=n, block_elems=elems, **t))
-            log(f"{n:5d} block {elems:8d} samples  {t['median_ms']:8.2f} ms (one axis)")
-    finally:
-        _chirp.BLOCK_ELEMS = default
+    rows = []
+    for elems in (n, 4096, 8192, 16384, 65536, n * n):
+        t, _ = _timed(lambda e=elems: frft(x, 0.15, block_elems=e), repeats,
+                      jax.block_until_ready)  # fmt: skip
+        rows.append(dict(n=n, block_elems=elems, **t))
+        log(f"{n:5d} block {elems:8d} samples  {t['median_ms']:8.2f} ms (one axis)")
     return rows
 
 

@@ -113,7 +113,7 @@ def _title(row, kind):
 def lens_png(renders, lens_key, path):
     from matplotlib.figure import Figure
 
-    from jaxbokeh.io._plot import draw_lens  # not in jaxbokeh.io yet (issue 14)
+    from jaxbokeh.io import draw_lens
 
     scene, _, row0 = renders[(lens_key, "on_axis")]
     row1 = renders[(lens_key, "oblique")][2]

@@ -33,8 +33,7 @@ import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
-from jaxbokeh.io import InputError, show_value
-from jaxbokeh.io._yaml import read_yaml  # the bounded reader; not public (yet) in jaxbokeh.io
+from jaxbokeh.io import InputError, read_yaml, show_value
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 CONFIG_DIR = ROOT / "configs" / "experiments"

@@ -18,7 +18,7 @@ ITEM = dict(name=common.REQUIRED, fields_deg=None, focus=True)  # one entry of `
 def main(argv=None):
     run = common.start("draw_lenses", DEFAULTS, argv, __doc__)
     import jaxbokeh as jb
-    from jaxbokeh.io._plot import lens_figure  # not in jaxbokeh.io yet (issue 14)
+    from jaxbokeh.io import lens_figure
 
     items = [common.check_block(x, ITEM, f"lenses[{i}]", run.config_path)
              for i, x in enumerate(run.config["lenses"])]  # fmt: skip

@@ -78,9 +78,9 @@ def study(waves):
         coefficient_index,
         ndvd_index,
     )  # fmt: skip
-    from jaxbokeh.io._glass_catalog import _index, glass_from_file
+    from jaxbokeh.io import catalog_glasses
 
-    glasses = [glass_from_file(v, n, p) for v, lst in _index().items() for n, p in lst]
+    glasses = catalog_glasses()
     glasses = [g for g in glasses if g.nd is not None and g.vd is not None]
     co = jnp.asarray([g.coefficients for g in glasses])
     lam = np.asarray(waves, float)

@@ -29,11 +29,13 @@ def _order(alpha, dtype) -> Array:
     return alpha.astype(table_dtype(dtype, alpha.dtype))
 
 
-def _last_axis(x: Array, alpha: Array, method: str, oversample: int) -> Array:
+def _last_axis(
+    x: Array, alpha: Array, method: str, oversample: int, block_elems: int | None = None
+) -> Array:
     n = x.shape[-1]
     check_length(n)
     if method == "chirp":
-        return chirp_frft(x, alpha)
+        return chirp_frft(x, alpha, block_elems)
     if method == "dfrft":
         return candan_frft(x, alpha)
     if method == "matrix":
@@ -43,7 +45,7 @@ def _last_axis(x: Array, alpha: Array, method: str, oversample: int) -> Array:
     raise ValueError(f"unknown FrFT method {method!r}; expected one of {METHODS}")
 
 
-@functools.partial(jax.jit, static_argnames=("axis", "method", "oversample"))
+@functools.partial(jax.jit, static_argnames=("axis", "method", "oversample", "block_elems"))
 def frft(
     x: Inexact[Array, ...],
     alpha: ArrayLike,
@@ -51,6 +53,7 @@ def frft(
     *,
     method: str = "chirp",
     oversample: int = 1,
+    block_elems: int | None = None,
 ) -> Complex[Array, ...]:
     """Fractional Fourier transform of order `alpha` along `axis` (batched over the rest).
 
@@ -71,6 +74,8 @@ def frft(
             below |a| = 0.5 unless `oversample` is large; undefined at even orders);
             "dfrft" Candan's eigenvector DFrFT (exactly unitary, not Fresnel-accurate).
         oversample: input interpolation factor of "direct" (linear taps, as GPU textures).
+        block_elems: "chirp" transforms rows in blocks of about this many samples
+            (default 8192, the fastest on XLA:CPU; a speed knob, results identical).
 
     Returns:
         Complex array of x's shape. Accuracy (chirp): relative L2 ~2e-7 (complex64) and
@@ -81,16 +86,17 @@ def frft(
     x = as_complex(x)
     alpha = _order(alpha, x.dtype)
     x = jnp.moveaxis(x, axis, -1)
-    return jnp.moveaxis(_last_axis(x, alpha, method, oversample), -1, axis)
+    return jnp.moveaxis(_last_axis(x, alpha, method, oversample, block_elems), -1, axis)
 
 
-@functools.partial(jax.jit, static_argnames=("method", "oversample"))
+@functools.partial(jax.jit, static_argnames=("method", "oversample", "block_elems"))
 def frft2(
     x: Inexact[Array, "... ny nx"],
     alpha: ArrayLike,
     *,
     method: str = "chirp",
     oversample: int = 1,
+    block_elems: int | None = None,
 ) -> Complex[Array, "... ny nx"]:
     """Separable 2-D FrFT over the last two axes: `frft` along -1, then along -2.
 
@@ -106,6 +112,6 @@ def frft2(
     if alpha.shape != (2,):
         raise ValueError(f"frft2 order must be a scalar or a pair, got shape {alpha.shape}")
     ay, ax = _order(alpha[0], x.dtype), _order(alpha[1], x.dtype)
-    out = _last_axis(x, ax, method, oversample)
+    out = _last_axis(x, ax, method, oversample, block_elems)
     out = jnp.swapaxes(out, -1, -2)
-    return jnp.swapaxes(_last_axis(out, ay, method, oversample), -1, -2)
+    return jnp.swapaxes(_last_axis(out, ay, method, oversample, block_elems), -1, -2)

@@ -120,8 +120,11 @@ def _core(tables: tuple[Array, ...], y: Array, y_odd: Array) -> Array:
     return chi_out * jnp.fft.ifft(spec)[..., :n]
 
 
-def chirp_frft(x: Complex[Array, "... n"], alpha) -> Complex[Array, "... n"]:
-    """F^alpha along the last axis of complex `x` (Ozaktas 1996; see the module docstring)."""
+def chirp_frft(
+    x: Complex[Array, "... n"], alpha, block_elems: int | None = None
+) -> Complex[Array, "... n"]:
+    """F^alpha along the last axis of complex `x` (Ozaktas 1996; see the module docstring),
+    in blocks of rows of about `block_elems` samples (default `BLOCK_ELEMS`)."""
     check_length(x.shape[-1])
     if x.dtype != complex_dtype(x.dtype):
         raise TypeError(f"chirp_frft expects complex input, got {x.dtype}")
@@ -139,7 +142,7 @@ def chirp_frft(x: Complex[Array, "... n"], alpha) -> Complex[Array, "... n"]:
 
     if jax.default_backend() != "cpu":  # one batched pass: a loop of small steps idles a GPU
         return rows(x)
-    return _by_row_blocks(rows, x)
+    return _by_row_blocks(rows, x, block_elems)
 
 
 def _by_row_blocks(fn, x: Array, block_elems: int | None = None) -> Array:
@@ -150,7 +153,8 @@ def _by_row_blocks(fn, x: Array, block_elems: int | None = None) -> Array:
     cache, with buffers reused from one loop step to the next, run 2-3x faster on XLA:CPU
     than the whole array at once (1024^2 complex64: 88 -> 29 ms per axis; 2048^2: 381 ->
     151-216 ms), where page faults and memory traffic of fresh 16-64 MB buffers dominate
-    the FFTs. `python experiments/bench_frft.py --block-sweep` (1 to 64 rows per block):
+    the FFTs. `python experiments/bench_frft.py configs/experiments/bench_frft_blocks.yaml`
+    (1 to 64 rows per block; `frft(..., block_elems=)`):
     8192 samples was best at N = 1024, within noise of the best at 512 and 2048.
     """
     n = x.shape[-1]

@@ -1,0 +1,4 @@
+sizes: [64]
+repeats: 2
+block_sweep: true
+out_dir: build/smoke
