@@ -14,23 +14,9 @@ float32 and float64, through `jaxbokeh.trace.asphere_hit` (local frame; a hit be
 semi-diameter is vignetted as in `trace`) and through whole-lens `jaxbokeh.trace` of the
 phone lenses at large field with the beam overfilling the stop. The numerics (rays,
 references, runs, labels) are `jaxbokeh.study` (`stress_set`, `run_local`, `classify`, ...).
-Counts per ray:
-
-- nan: non-finite t or slope (values);
-- diverged: status OK or 5 with the hit beyond `diverged_mm` or 10 x the semi-diameter;
-- wrong_root: status OK but > `wrong_root_mm` from the reference's first hit, or OK where
-  the reference has no hit inside the clear aperture (false OK);
-- outside_tol: status OK, error along the ray above the tolerance (1e-9 mm float64;
-  1e-6 mm float32 plus one float32 ulp of the largest of the hit's coordinates and |t|,
-  plus the float32 floor of evaluating the sag there, `_float32_floor`) but below
-  `wrong_root_mm`;
-- ambiguous (status 6): converged, but not certified as the first crossing;
-- not_bracketed (status 4), not_converged (status 5), lost (any other non-OK status where
-  the reference has a valid hit: vignetted by a wrong root beyond the rim, ...);
-- grad_nan: rays with a non-finite derivative of t (local) w.r.t. c, k, the aspheric
-  coefficients and the axial position of the surface; for whole lenses, the number of
-  non-finite entries of the gradient of a loss over the image positions w.r.t. every
-  curvature, conic, coefficient and thickness.
+Counts per ray: `jaxbokeh.study.COUNTS`, defined in the docstring of `jaxbokeh/study/_stress.py`
+(nan, diverged, wrong_root, outside_tol, ambiguous, not_bracketed, not_converged, lost,
+grad_nan).
 
     python experiments/solver_stress.py [configs/experiments/solver_stress.yaml] [--out DIR]
 
