@@ -14,7 +14,7 @@ float32 and float64, through `jaxbokeh.trace.asphere_hit` (local frame; a hit be
 semi-diameter is vignetted as in `trace`) and through whole-lens `jaxbokeh.trace` of the
 phone lenses at large field with the beam overfilling the stop. The numerics (rays,
 references, runs, labels) are `jaxbokeh.study` (`stress_set`, `run_local`, `classify`, ...).
-Counts per ray: `jaxbokeh.study.COUNTS`, defined in the docstring of `jaxbokeh/study/_stress.py`
+Counts per ray: `jaxbokeh.study.STRESS_COUNTS`, defined in the docstring of `jaxbokeh/study/_stress.py`
 (nan, diverged, wrong_root, outside_tol, ambiguous, not_bracketed, not_converged, lost,
 grad_nan).
 
