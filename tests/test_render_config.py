@@ -433,7 +433,9 @@ SHIPPED = sorted(p.name for p in (ROOT / "configs" / "bokeh").glob("*.yaml"))
 def test_shipped_configs_round_trip(tmp_path, name):
     cfg = load_render_config(ROOT / "configs" / "bokeh" / name)
     text = _round_trip(cfg, tmp_path / name)
-    assert str(cfg.lens) in text  # /tmp and the checkout share no directory: absolute
+    (line,) = [t for t in text.splitlines() if t.startswith("lens: ")]
+    written = pathlib.Path(line.removeprefix("lens: "))  # relative or absolute: the same file
+    assert (tmp_path / written).resolve() == cfg.lens.resolve()
 
 
 def _every_key(tmp_path):
