@@ -41,3 +41,31 @@ def _free_compiled_code():
     """
     yield
     jax.clear_caches()
+
+
+SLOW_LIST = pathlib.Path(__file__).with_name("slow_tests.txt")
+
+
+def _slow_ids() -> set[str]:
+    lines = SLOW_LIST.read_text().splitlines()
+    return {line.split("#")[0].strip() for line in lines if line.split("#")[0].strip()}
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark the tests listed in slow_tests.txt slow (by node id, or by function for all its
+    parameters); with the whole suite collected, every entry must match a test."""
+    slow = _slow_ids()
+    matched = set()
+    for item in items:
+        for key in (item.nodeid, item.nodeid.split("[")[0]):
+            if key in slow:
+                item.add_marker(pytest.mark.slow)
+                matched.add(key)
+    whole = {str(pathlib.Path(a).resolve()) for a in config.args} <= {
+        str(ROOT / "tests"),
+        str(ROOT),
+    }
+    if whole and not config.option.keyword and slow - matched:
+        raise pytest.UsageError(
+            f"{SLOW_LIST}: entries that match no test: {', '.join(sorted(slow - matched))}"
+        )
