@@ -62,7 +62,7 @@ KNOWN: set[tuple[str, str]] = set()  # file I/O in numerics: none
 # imports against the floors, each to be removed by issue 14 (a stale entry fails)
 KNOWN_LAYERING: set[tuple[str, str]] = {
     # RenderConfig, for typing only: the config blocks scene is built from live in io
-    ("jaxbokeh/scene/_scene.py", "imports jaxbokeh.io"),
+    ("jaxbokeh/scene/_build.py", "imports jaxbokeh.io"),
 }
 
 

@@ -6,7 +6,9 @@ jaxbokeh.lens, jaxbokeh.trace, jaxbokeh.grinder, jaxbokeh.render, jaxbokeh.fouri
 equinox, jaxtyping, numpy). Never jaxbokeh.io: no files here.
 """
 
+from jaxbokeh.scene._build import build_scene
 from jaxbokeh.scene._paths import parameter_paths, parameters, to_config, with_parameters
+from jaxbokeh.scene._render import blur_diameter, render_scene
 from jaxbokeh.scene._scene import (
     Focus,
     FresnelInputs,
@@ -17,9 +19,6 @@ from jaxbokeh.scene._scene import (
     RenderInfo,
     Scene,
     SceneSource,
-    blur_diameter,
-    build_scene,
-    render_scene,
 )
 
 __all__ = [

@@ -235,10 +235,10 @@ def to_config(scene: Scene) -> dict:
     a changed light renders the same to rounding (its host position is recomputed from
     the new numbers). A scene whose lens leaves changed has no config (the config names
     a lens file): ValueError."""
-    from jaxbokeh.scene._scene import _lens_digest
+    from jaxbokeh.scene._build import lens_digest
 
     src = scene.source
-    if src.lens is None or _lens_digest(scene.lens) != src.lens_digest:
+    if src.lens is None or lens_digest(scene.lens) != src.lens_digest:
         raise ValueError(
             "to_config: the scene's lens differs from its lens file "
             f"{src.lens!r} (a lens parameter changed): a render config names a lens file, "
