@@ -174,8 +174,10 @@ def build_scene(cfg: RenderConfig, lens: LensSystem, *, texture=None, dust_image
     window = tuple(float(v) for v in (cfg.window_mm or probe.window))
     z_plane = probe.z_plane if probe is not None else entrance_plane_z(at_sensor)
     if s.pitch_mm is not None:
-        x0, x1, y0, y1 = probe.spot if s.centre_mm is None else (0.0,) * 4
-        centre = s.centre_mm or (0.5 * (x0 + x1), 0.5 * (y0 + y1))
+        centre = s.centre_mm
+        if centre is None:  # the probed spot's centre, as `auto_sensor`
+            x0, x1, y0, y1 = probe.spot
+            centre = (0.5 * (x0 + x1), 0.5 * (y0 + y1))
         sensor = Sensor((s.pixels, s.pixels), s.pitch_mm, tuple(float(c) for c in centre))
     elif probe is not None:
         sensor = auto_sensor(probe, s.pixels, s.size_mm, s.centre_mm)
@@ -201,8 +203,6 @@ def build_scene(cfg: RenderConfig, lens: LensSystem, *, texture=None, dust_image
         name=cfg.name,
         png_exposure=cfg.png.exposure,
         png_percentile=cfg.png.percentile,
-        sensor_size_mm=s.size_mm,
-        sensor_centre_mm=None if s.centre_mm is None else tuple(s.centre_mm),
         lens_digest=lens_digest(lens),
         solver=None if cfg.solver is None else (cfg.solver.method, cfg.solver.iterations),
         numbers=_numbers(cfg),

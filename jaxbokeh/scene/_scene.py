@@ -168,8 +168,6 @@ class SceneSource:
     name: str = "scene"
     png_exposure: float | None = None
     png_percentile: float = 99.9
-    sensor_size_mm: float | None = None  # as configured (None: from the probed spot)
-    sensor_centre_mm: tuple[float, float] | None = None
     lens_digest: str = ""  # of the lens leaves at build: to_config refuses a changed lens
     solver: tuple[str, int] | None = None  # (method, iterations) as configured
     numbers: tuple[tuple[str, Any], ...] = ()  # (path, config number) of host-side leaves
