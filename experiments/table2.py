@@ -270,9 +270,8 @@ def main(argv=None) -> int:
         c = [_range_ms(r.get(f"trace_{n}")) for n in g] + [_range_ms(r.get(f"raster_{n}"))
                                                            for n in g]  # fmt: skip
         lines.append(f"| {r['lens']} | " + " | ".join(c) + " |")
-    lines += ["", "FrFT (`frft2`, complex64, order "
-              f"{cfg['frft_alpha']}): " + ", ".join(f"{n}^2 {_range_ms(f[n])} ms"
-                                                   for n in cfg["frft_sizes"]) + ".", ""]  # fmt: skip
+    sizes = ", ".join(f"{n}^2 {_range_ms(f[n])} ms" for n in cfg["frft_sizes"])
+    lines += ["", f"FrFT (`frft2`, complex64, order {cfg['frft_alpha']}): {sizes}.", ""]
     if out["optiland"] is not None:
         n = cfg["optiland_grid"]
         lines += [
