@@ -41,7 +41,13 @@ ITERATIONS_MAX = SOLVER_ITERATIONS_MAX  # false-position evaluations per asphere
 DRAW_RAYS_MAX = 1001  # rays per meridional fan in draw
 DPI_RANGE = (10, 1000)  # draw --dpi
 FIGURE_PIXELS_MAX = 100_000_000  # draw: width x height of the PNG
-BYTES_PER_RAY = {False: 160, True: 256}  # measured peak of trace + .npz (float32, float64)
+BYTES_PER_RAY = {False: 160, True: 256}
+# `jaxbokeh.solvers.SOLVERS`, named here so that --help imports no JAX (tests/test_cli.py
+# checks that the two agree)
+SOLVER_NAMES = (
+    "anderson_bjorck", "bisection", "false_position", "illinois", "newton_bracket",
+    "newton_vertex",
+)  # fmt: skip  # measured peak of trace + .npz (float32, float64)
 WAVELENGTH_HELP = (
     f"wavelength in nm, {WAVELENGTH_RANGE_NM[0]:g}..{WAVELENGTH_RANGE_NM[1]:g} "
     "(the glass formulas' range; default 587.5618)"
@@ -584,11 +590,9 @@ def _parser() -> argparse.ArgumentParser:
         help=f"false-position evaluations per asphere, 0..{ITERATIONS_MAX} (default 2 in "
         "float32, 4 with --x64)",
     )
-    from jaxbokeh.solvers import SOLVERS
-
     tr.add_argument(
         "--solver",
-        choices=sorted(SOLVERS),
+        choices=SOLVER_NAMES,
         default=None,
         help="aspheric root finder (default false_position; newton_vertex needs no bracket)",
     )

@@ -44,6 +44,9 @@ FLOORS = (
     "study",  # imported by experiments/ and tests/ only
 )
 
+# stdlib-only infrastructure any package may import (the lazy namespaces of `__init__.py`)
+EVERYWHERE = ("_lazy",)
+
 FORBIDDEN_MODULES = ("yaml", "pathlib", "matplotlib", "jaxbokeh.io", "jaxbokeh.cli")
 FILE_METHODS = {"read_text", "read_bytes", "write_text", "write_bytes", "tofile"}
 NUMPY_FILE_FUNCTIONS = {
@@ -243,7 +246,7 @@ def _layer_violations(
                 floor = parts[1] if len(parts) > 1 else ""
                 if "" in allowed and floor not in FLOORS:  # a name of the top-level API
                     floor = ""
-                if floor not in allowed | {own}:
+                if floor not in allowed | {own} | set(EVERYWHERE):
                     found.add((rel, "imports " + ".".join(parts[:2])))
             elif parts[0] not in sys.stdlib_module_names | third | {"__future__", ""}:
                 found.add((rel, f"imports {parts[0]}"))
@@ -289,6 +292,12 @@ def test_known_layering_exceptions_are_still_real():
 def test_bottom_floor_imports_no_jaxbokeh():
     third = {"jax", "equinox", "jaxtyping", "numpy"}
     assert not _layer_violations(PACKAGE / "_arrays.py", set(), third)
+
+
+@pytest.mark.parametrize("name", EVERYWHERE)
+def test_infrastructure_imports_only_the_standard_library(name):
+    found = _layer_violations(PACKAGE / f"{name}.py", set(), set())
+    assert not found, f"jaxbokeh.{name} is imported everywhere: stdlib only, got {sorted(found)}"
 
 
 # ----------------------------------------------------------------------------------------
@@ -513,6 +522,8 @@ def test_may_import_parser_rejects(doc, fragment):
         ("from jaxbokeh.glass import ndvd_index\nfrom jaxbokeh import solvers", set()),
         ("from . import _system\nfrom ._build import x\nfrom jaxbokeh.lens import _sag", set()),
         ("import os, math\nimport jax.numpy as jnp\nfrom __future__ import annotations", set()),
+        ("from jaxbokeh._lazy import attach", set()),
+        ("from jaxbokeh._arrays import safe_div", {"imports jaxbokeh._arrays"}),
     ],
 )
 def test_layer_checker(tmp_path, source, expected):
@@ -597,3 +608,34 @@ def test_private_checker_allows_own_modules(tmp_path):
 def test_path_loading_checker(tmp_path, source, expected):
     fake = _fake(tmp_path, source, "experiments/e.py")
     assert _path_loading(fake, root=tmp_path) == expected
+
+
+# ----------------------------------------------------------------------------------------
+# lazy namespaces (issue 15, goal 4): `import jaxbokeh` starts no JAX, every name still works
+
+LAZY = sorted(
+    p for p in PACKAGE.rglob("__init__.py") if "attach(__name__, __file__)" in p.read_text()
+)
+
+
+def test_lazy_packages_found():
+    names = {_module_name(p, ROOT) for p in LAZY}
+    assert names >= {PACKAGE.name, "jaxbokeh.io", "jaxbokeh.lens"}
+
+
+@pytest.mark.parametrize("path", LAZY, ids=lambda p: _module_name(p, ROOT))
+def test_lazy_names_are_the_public_names(path):
+    import importlib
+
+    from jaxbokeh._lazy import lazy_names
+
+    names = lazy_names(path.read_text(encoding="utf-8"))
+    module = importlib.import_module(_module_name(path, ROOT))
+    eager = {n for n in module.__all__ if n in vars(module) and n not in names}
+    assert set(module.__all__) == set(names) | eager, "__all__ and the TYPE_CHECKING imports"
+    assert set(names) <= set(dir(module))
+    for name, (source, attr) in names.items():
+        owner = importlib.import_module(source)
+        expected = getattr(owner, attr, None) or importlib.import_module(f"{source}.{attr}")
+        assert getattr(module, name) is expected, name
+

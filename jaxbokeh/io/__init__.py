@@ -8,85 +8,92 @@ May import: jaxbokeh._arrays, jaxbokeh.glass, jaxbokeh.surfaces, jaxbokeh.solver
 jaxbokeh.trace, jaxbokeh.grinder, jaxbokeh.render, jaxbokeh.fourier, jaxbokeh.scene (and jax,
 equinox, jaxtyping, numpy, yaml, matplotlib, OpenImageIO, refractiveindex). It reads and writes
 formats only: what it reads becomes a Scene or a lens, and no numerics live here.
+
+Names are imported on first use (`jaxbokeh._lazy`): reading a prescription starts no JAX.
 """
 
-from jaxbokeh.io._errors import InputError, OutputError, show_value
-from jaxbokeh.io._glass_catalog import (
-    VENDORS,
-    CatalogGlass,
-    GlassError,
-    catalog_glasses,
-    catalog_names,
-    find_glass,
-    glass_from_file,
-    is_plain_match,
-)
-from jaxbokeh.io._image import (
-    ImageError,
-    auto_exposure,
-    load_aperture_texture,
-    load_dust_image,
-    read_image,
-    read_transmission,
-    to_grayscale,
-    tonemap,
-    write_exr,
-    write_png,
-)
-from jaxbokeh.io._lens_io import (
-    MAX_RAYS,
-    WAVELENGTH_RANGE_NM,
-    RaysFileError,
-    index_problem,
-    load_lens,
-    load_rays,
-    wavelength_problem,
-)
-from jaxbokeh.io._outputs import atomic_paths, check_output_dir, check_output_file, strict_json
-from jaxbokeh.io._plot import (
-    MatplotlibMissing,
-    default_fields,
-    draw_lens,
-    element_outlines,
-    lens_figure,
-    meridional_fan,
-)
-from jaxbokeh.io._prescription import (
-    GlassWarning,
-    Prescription,
-    PrescriptionError,
-    SurfaceSpec,
-    load_prescription,
-    parse_prescription,
-    prescription_to_mapping,
-)
-from jaxbokeh.io._render_config import (
-    RAYS_MAX,
-    RAYS_MIN,
-    SOLVER_ITERATIONS_MAX,
-    ApertureConfig,
-    FocusConfig,
-    FrftConfig,
-    GrinderConfig,
-    LightConfig,
-    PngConfig,
-    RenderConfig,
-    RenderConfigError,
-    SensorConfig,
-    SolverConfig,
-    config_mapping,
-    load_render_config,
-    write_render_config,
-)
-from jaxbokeh.io._scene_io import (
-    load_scene,
-    output_paths,
-    save_scene,
-    scene_from_config,
-    write_render,
-)
-from jaxbokeh.io._yaml import YamlDocument, YamlError, parse_yaml, read_yaml
-from jaxbokeh.io._zemax import ZemaxError, decode_zmx, parse_zmx, read_zmx
+from typing import TYPE_CHECKING
+
+from jaxbokeh._lazy import attach
+
+if TYPE_CHECKING:
+    from jaxbokeh.io._errors import InputError, OutputError, show_value
+    from jaxbokeh.io._glass_catalog import (
+        VENDORS,
+        CatalogGlass,
+        GlassError,
+        catalog_glasses,
+        catalog_names,
+        find_glass,
+        glass_from_file,
+        is_plain_match,
+    )
+    from jaxbokeh.io._image import (
+        ImageError,
+        auto_exposure,
+        load_aperture_texture,
+        load_dust_image,
+        read_image,
+        read_transmission,
+        to_grayscale,
+        tonemap,
+        write_exr,
+        write_png,
+    )
+    from jaxbokeh.io._lens_io import RaysFileError, load_lens, load_rays
+    from jaxbokeh.io._limits import (
+        MAX_RAYS,
+        RAYS_MAX,
+        RAYS_MIN,
+        SOLVER_ITERATIONS_MAX,
+        WAVELENGTH_RANGE_NM,
+        index_problem,
+        wavelength_problem,
+    )
+    from jaxbokeh.io._outputs import atomic_paths, check_output_dir, check_output_file, strict_json
+    from jaxbokeh.io._plot import (
+        MatplotlibMissing,
+        default_fields,
+        draw_lens,
+        element_outlines,
+        lens_figure,
+        meridional_fan,
+    )
+    from jaxbokeh.io._prescription import (
+        GlassWarning,
+        Prescription,
+        PrescriptionError,
+        SurfaceSpec,
+        load_prescription,
+        parse_prescription,
+        prescription_to_mapping,
+    )
+    from jaxbokeh.io._render_config import (
+        ApertureConfig,
+        FocusConfig,
+        FrftConfig,
+        GrinderConfig,
+        LightConfig,
+        PngConfig,
+        RenderConfig,
+        RenderConfigError,
+        SensorConfig,
+        SolverConfig,
+        config_mapping,
+        load_render_config,
+        write_render_config,
+    )
+    from jaxbokeh.io._scene_io import (
+        load_scene,
+        output_paths,
+        save_scene,
+        scene_from_config,
+        write_render,
+    )
+    from jaxbokeh.io._yaml import YamlDocument, YamlError, parse_yaml, read_yaml
+    from jaxbokeh.io._zemax import ZemaxError, decode_zmx, parse_zmx, read_zmx
+
+__getattr__, __dir__ = attach(__name__, __file__)
 
 __all__ = [
     "InputError",

@@ -9,6 +9,13 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxbokeh.io._errors import InputError, show_value
+from jaxbokeh.io._limits import (  # noqa: F401 (names of this module, as before)
+    MAX_ABS_MM,
+    MAX_RAYS,
+    WAVELENGTH_RANGE_NM,
+    index_problem,
+    wavelength_problem,
+)
 from jaxbokeh.io._prescription import load_prescription
 from jaxbokeh.lens._build import lens_from_prescription
 from jaxbokeh.lens._system import LensSystem
@@ -28,33 +35,6 @@ def load_lens(
     at the d-line), ignoring resolved catalog glasses."""
     p = load_prescription(path)
     return lens_from_prescription(p, dtype, catalog_glass)
-
-
-MAX_RAYS = 4096**2  # rows of a rays file (as `trace --grid 4096`)
-MAX_ABS_MM = 1e6  # |value| in a rays file: float32 products (1e12) stay finite
-WAVELENGTH_RANGE_NM = (300.0, 2500.0)  # where the glass formulas and the nd/vd model hold
-
-
-def wavelength_problem(wavelength_nm, lens: LensSystem | None = None) -> str | None:
-    """Why `wavelength_nm` cannot be traced (not finite, outside `WAVELENGTH_RANGE_NM`, or
-    giving `lens` a non-finite index or one below 1), or None."""
-    lo, hi = WAVELENGTH_RANGE_NM
-    w = float(wavelength_nm)
-    if not lo <= w <= hi:
-        return f"expected a wavelength in {lo:g}..{hi:g} nm, got {show_value(w)}"
-    why = None if lens is None else index_problem(w, lens.indices(w))
-    return None if why is None else f"{why} (outside its glass formula's range)"
-
-
-def index_problem(wavelength_nm, indices) -> str | None:
-    """Why `indices` (the index after each surface at `wavelength_nm`) cannot be traced: the
-    first that is not finite or below 1; or None."""
-    n = np.asarray(indices, np.float64)
-    bad = np.nonzero(~np.isfinite(n) | (n < 1))[0]
-    if not bad.size:
-        return None
-    i = int(bad[0])
-    return f"{float(wavelength_nm):g} nm gives index {float(n[i])!r} after surfaces[{i}]"
 
 
 def load_rays(

@@ -41,7 +41,7 @@ from collections.abc import Sequence
 
 from jaxbokeh.grinder import PARAM_LIMITS, GrinderParams
 from jaxbokeh.io._errors import InputError
-from jaxbokeh.io._lens_io import WAVELENGTH_RANGE_NM
+from jaxbokeh.io._limits import RAYS_MAX, RAYS_MIN, SOLVER_ITERATIONS_MAX, WAVELENGTH_RANGE_NM
 
 __all__ = [
     "ApertureConfig",
@@ -62,13 +62,11 @@ __all__ = [
 ]
 
 # sizes (they set memory and time)
-RAYS_MIN, RAYS_MAX = 8, 4096  # entrance grid side: RAYS_MAX^2 = 16.8 M rays
 SENSOR_PIXELS_MAX = 8192  # sensor side in pixels
 BLADES_MIN, BLADES_MAX = 3, 64  # polygon iris blades
 FRFT_PAD_MAX = 8  # FrFT zero padding factor
 FRFT_SIZE_MAX = 8192  # FrFT array side: sensor pixels x pad
 GRINDER_RESOLUTION_MIN, GRINDER_RESOLUTION_MAX = 16, 4096  # normal-map side per surface
-SOLVER_ITERATIONS_MAX = 64  # as in lens files
 # physical ranges
 # where the glass formulas and the nd/vd model hold: one range for the CLI and configs
 WAVELENGTH_MIN_NM, WAVELENGTH_MAX_NM = WAVELENGTH_RANGE_NM
