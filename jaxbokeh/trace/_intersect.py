@@ -39,7 +39,12 @@ from jaxbokeh.solvers._proxy import RIM_EXTENSION
 from jaxbokeh.surfaces._sag import sag_and_slope
 from jaxbokeh.trace import _status as st
 
-__all__ = ["quadric_hit", "asphere_hit"]
+__all__ = ["quadric_hit", "asphere_hit", "status_code"]
+
+
+def status_code(cond, yes: int, no: int):
+    """`yes` where `cond`, else `no`, as int32 (Python ints would make int64 under x64)."""
+    return jnp.where(cond, jnp.int32(yes), jnp.int32(no))
 
 
 def quadric_hit(o, d, c, k):
@@ -89,7 +94,7 @@ def _bend_along(bend, ray, length):
     pos = jnp.sqrt(r2) * (knots / jnp.where(r_out > 0, r_out, 1))
     steps = jnp.diff(table)  # >= 0
     m = table[0] + sum(jnp.where(pos >= j + 1, steps[j], 0) for j in range(knots - 1))
-    return jnp.where(pos < knots, m, jnp.inf) * (dx * dx + dy * dy)
+    return jnp.where(pos < knots, m, jnp.asarray(jnp.inf, m.dtype)) * (dx * dx + dy * dy)
 
 
 def _cylinder(px, py, dx, dy, radius):
@@ -106,8 +111,9 @@ def _cylinder(px, py, dx, dy, radius):
     r1, r2 = q / aa, safe_div(c, q)  # q = 0: double 0
     s_in, s_out = jnp.minimum(r1, r2), jnp.maximum(r1, r2)
     axial_inside = (a == 0) & (c <= 0)
-    s_in = jnp.where(meets, s_in, jnp.where(axial_inside, -jnp.inf, jnp.inf))
-    s_out = jnp.where(meets, s_out, jnp.where(axial_inside, jnp.inf, -jnp.inf))
+    inf = jnp.asarray(jnp.inf, s_in.dtype)  # not a Python float: f64 under x64
+    s_in = jnp.where(meets, s_in, jnp.where(axial_inside, -inf, inf))
+    s_out = jnp.where(meets, s_out, jnp.where(axial_inside, inf, -inf))
     return s_in, s_out
 
 
@@ -157,7 +163,7 @@ def asphere_hit(
     if bend is not None:  # keep the bracket inside the cylinder r <= r_out (the envelope's)
         s_in, s_out = stop(_cylinder(px, py, dx, dy, bend[1]))
         hi_c = jnp.where(fb_ok, jnp.minimum(hi, s_out), s_out)
-        cut = hi_c < jnp.where(fb_ok, hi, jnp.inf)
+        cut = hi_c < jnp.where(fb_ok, hi, jnp.asarray(jnp.inf, hi.dtype))
         lo = jnp.maximum(lo, s_in)
         ends = fa_ok & (lo < hi_c) & jnp.isfinite(hi_c)
         lo, hi = jnp.where(ends, lo, 0), jnp.where(ends, hi_c, hi)
@@ -176,7 +182,7 @@ def asphere_hit(
     # outside the bracket keep s0 but still carry the implicit derivative
     s = jnp.where(inside, s0 - step, s0 - step + jax.lax.stop_gradient(step))
     converged = jnp.abs(jax.lax.stop_gradient(step)) <= tol
-    code = jnp.where(converged, st.OK, st.NOT_CONVERGED)
+    code = status_code(converged, st.OK, st.NOT_CONVERGED)
     start = (px + lo * dx, py + lo * dy, dx, dy)
     if bend is not None and solver.needs_bracket:
         length = jnp.maximum(s0, jax.lax.stop_gradient(s0 - step)) - lo

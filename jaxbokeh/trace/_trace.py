@@ -28,7 +28,7 @@ from jaxbokeh.glass._dispersion import basis_index, ndvd_coefficients, wavelengt
 from jaxbokeh.lens._system import LensSystem, SurfaceParams
 from jaxbokeh.solvers._false_position import AbstractRootSolver, FalsePosition
 from jaxbokeh.trace import _status as st
-from jaxbokeh.trace._intersect import asphere_hit, conic_normal_slope, quadric_hit
+from jaxbokeh.trace._intersect import asphere_hit, conic_normal_slope, quadric_hit, status_code
 from jaxbokeh.trace._rays import Rays, TraceResult
 
 __all__ = ["trace", "DEFAULT_SOLVER"]
@@ -59,12 +59,12 @@ def _refract(d, nrm, mu):
 def _hit(o, d, surf: SurfaceParams, solvers, tol, hit_options):
     implicit, certify = hit_options
     c, k = surf.curvature, surf.conic
-    tol = jnp.where(surf.tolerance > 0, surf.tolerance, tol)  # a tuned lens's own tolerance
+    tol = jnp.where(surf.tolerance > 0, surf.tolerance, jnp.asarray(tol, surf.tolerance.dtype))
 
     def closed_form(_):
         t, found = quadric_hit(o, d, c, k)
         _, g = conic_normal_slope(o, d, t, c, k)
-        return t, g, jnp.where(found, st.OK, st.MISSED)
+        return t, g, status_code(found, st.OK, st.MISSED)
 
     def with_solver(solver):
         return lambda _: asphere_hit(o, d, surf, solver, tol, implicit, certify)
@@ -353,7 +353,7 @@ def trace(
         tolerance = 1e-9 if dtype == jnp.float64 else 1e-4
     d, nonzero = _normalized(rays.directions)
     nrays = rays.count
-    status = jnp.where(nonzero, st.OK, st.MISSED).astype(jnp.int32)
+    status = status_code(nonzero, st.OK, st.MISSED)
     ndev = jax.local_device_count() if nrays >= 2 * chunk else 1
     chunk = max(1, min(chunk, -(-nrays // ndev)))
     nchunks = -(-nrays // (chunk * ndev)) * ndev
