@@ -110,29 +110,12 @@ def _check_indices(lens_path, lens, wavelength_nm) -> None:
         raise InputError(f"{lens_path}: --wavelength-nm: {why}")
 
 
-def _first_order64(pres, wavelength_nm: float, object_distance: float = math.inf, lens=None):
-    """(paraxial data as Python floats, indices after each surface, proxy bracket widths)
-    in float64, whatever dtype the trace uses: a lens built under `jax.enable_x64`.
-    `lens`: `pres` already built, used when it is float64 (--x64) instead of a second build."""
-    import jax
+def _first_order64(pres, wavelength_nm: float, object_distance: float = math.inf):
+    """(paraxial data as Python floats, indices after each surface) in NumPy float64 from
+    the prescription, whatever dtype the trace uses: no JAX (`info` starts no XLA)."""
+    from jaxbokeh.lens import paraxial64
 
-    try:
-        x64 = jax.enable_x64  # a config context manager (jax >= 0.4.3x)
-    except AttributeError:  # older jax
-        from jax.experimental import enable_x64 as x64
-    with x64(True):
-        import jax.numpy as jnp
-        import numpy as np
-
-        from jaxbokeh.lens import lens_from_prescription, paraxial
-
-        if lens is None or lens.dtype != jnp.float64:
-            lens = lens_from_prescription(pres, jnp.float64)
-        px = paraxial(lens, wavelength_nm, object_distance)
-        data = {k: float(v) for k, v in vars(px).items()}
-        n_at = np.asarray(lens.indices(wavelength_nm), np.float64)
-        width = np.asarray(lens.proxy_hi - lens.proxy_lo, np.float64)
-    return data, n_at, width
+    return paraxial64(pres, wavelength_nm, object_distance)
 
 
 def _lens_summary(
@@ -142,23 +125,26 @@ def _lens_summary(
     object_distance: float = math.inf,
     tune_pitch_um: float | None = None,
 ) -> dict:
-    import jax
-
-    if x64:
-        jax.config.update("jax_enable_x64", True)
     import numpy as np
 
     from jaxbokeh.io import index_problem, load_prescription
-    from jaxbokeh.lens import lens_from_prescription
+    from jaxbokeh.lens import proxy_widths64
 
     pres = load_prescription(path)  # read and validated once
     asph = np.array([sp.is_aspheric for sp in pres.surfaces], bool)
-    lens = None  # built in the trace dtype only to tune it
+    lens = None  # built in the trace dtype only to tune it (the only use of JAX here)
     if tune_pitch_um is not None and asph.any():
+        import jax
+
+        if x64:
+            jax.config.update("jax_enable_x64", True)
         import jax.numpy as jnp
 
+        from jaxbokeh.lens import lens_from_prescription
+
         lens = lens_from_prescription(pres, jnp.float64 if x64 else jnp.float32)
-    px, n_at, width = _first_order64(pres, wavelength_nm, object_distance, lens)
+    px, n_at = _first_order64(pres, wavelength_nm, object_distance)
+    width = proxy_widths64(pres)
     why = index_problem(wavelength_nm, n_at)
     if why:
         raise InputError(f"{path}: --wavelength-nm: {why}")
@@ -191,7 +177,7 @@ def _lens_summary(
         "surface_ids": [x.label or str(i + 1) for i, x in enumerate(pres.surfaces)],
         "wavelength_nm": wavelength_nm,
         **{k: _finite(px[k]) for k in first_order},
-        "proxy_bracket_width_mm": {str(int(i)): float(width[i]) for i in np.nonzero(asph)[0]},
+        "proxy_bracket_width_mm": {str(i): w for i, w in width.items()},
         "tuning": None if lens is None else _tuning(lens, tune_pitch_um),
         "glass_source": pres.glass_source,
         "media": media,
@@ -361,7 +347,7 @@ def _cmd_trace(args) -> int:
     _check_indices(args.lens, lens, args.wavelength_nm)
     image_z = sum(sp.thickness for sp in pres.surfaces)  # float64 (the data sheet's values)
     if args.focus:
-        px, _, _ = _first_order64(pres, args.wavelength_nm, lens=lens)
+        px, _ = _first_order64(pres, args.wavelength_nm)
         if not math.isfinite(px["bfl"]):
             raise InputError(
                 f"{args.lens}: --focus: the paraxial focus is at infinity (EFL "
@@ -468,7 +454,7 @@ def _cmd_draw(args) -> int:
     lens = lens_from_prescription(pres, dtype)
     image_distance = pres.surfaces[-1].thickness
     if args.focus != "none":
-        px, _, _ = _first_order64(pres, 587.5618, lens=lens)
+        px, _ = _first_order64(pres, 587.5618)
         if not math.isfinite(px["bfl"]):
             raise InputError(
                 f"{args.lens}: --focus {args.focus}: the paraxial focus is at infinity (EFL "

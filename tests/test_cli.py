@@ -603,3 +603,72 @@ def test_draw_figure_pixel_cap(capsys, tmp_path, monkeypatch):
     err = capsys.readouterr().err
     assert f"{out}: --dpi 130: the figure would be 1300 x " in err and "megapixels" in err
     assert not out.exists()
+
+
+# ----------------------------------------------------------------------------------------
+# start-up (issue 15): --help and info import no JAX; the lazy top-level names still work
+
+NO_JAX = "[m for m in sys.modules if m.split('.')[0] in ('jax', 'jaxlib', 'equinox')]"
+
+
+def _fresh(code: str) -> str:
+    env = dict(os.environ, JAX_PLATFORMS="cpu")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120, cwd=ROOT, env=env)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    return done.stdout
+
+
+def _cli_modules(*argv: str) -> list[str]:
+    """The JAX modules loaded by `jaxbokeh ARGV` run in a fresh interpreter."""
+    out = _fresh(
+        "import contextlib, io, sys\nfrom jaxbokeh.cli import main\n"
+        f"with contextlib.redirect_stdout(io.StringIO()):\n"
+        f"    try:\n        code = main({list(argv)!r})\n    except SystemExit as e:\n"
+        f"        code = e.code\nassert code == 0, code\nprint({NO_JAX})"
+    )
+    return json.loads(out.strip().replace("'", '"'))
+
+
+def test_import_starts_no_jax():
+    out = _fresh(
+        "import sys, jaxbokeh, jaxbokeh.io, jaxbokeh.lens\n"
+        "from jaxbokeh.io import RAYS_MAX, MAX_RAYS, SOLVER_ITERATIONS_MAX, InputError\n"
+        f"from jaxbokeh.lens import Prescription\nprint({NO_JAX})"
+    )
+    assert out.strip() == "[]"
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["--help"],
+        ["trace", "--help"],
+        ["info", str(ASPHERIC), "--json"],
+        ["info", str(LENSES / "sony_fe55_f1.8_za_US20150092100_ex1.yaml")],  # catalog glasses
+    ],
+    ids=["help", "trace-help", "info-json", "info-catalog"],
+)
+def test_help_and_info_import_no_jax(argv):
+    assert _cli_modules(*argv) == []
+
+
+def test_info_tune_still_uses_jax():  # the check above can fail: this run loads JAX
+    assert "jax" in _cli_modules("info", str(ASPHERIC), "--tune")
+
+
+def test_lazy_trace_is_the_function():
+    # the subpackage jaxbokeh.trace, once imported, does not replace the function jaxbokeh.trace
+    out = _fresh(
+        "import sys, jaxbokeh, jaxbokeh.trace\nfrom jaxbokeh.trace import status\n"
+        "print(jaxbokeh.trace is sys.modules['jaxbokeh.trace'].trace, jaxbokeh.status is status)"
+        "\nprint(jaxbokeh.io.__name__, sorted(set(jaxbokeh.__all__) - set(dir(jaxbokeh))))"
+    )
+    assert out.split() == ["True", "True", "jaxbokeh.io", "[]"]
+
+
+def test_solver_names_are_the_solvers():
+    from jaxbokeh.cli import SOLVER_NAMES
+    from jaxbokeh.solvers import SOLVERS
+
+    assert SOLVER_NAMES == tuple(sorted(SOLVERS))

@@ -19,6 +19,15 @@ import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
 from jaxbokeh._arrays import safe_div
+from jaxbokeh.glass._numpy_index import (  # defined without JAX (for `jaxbokeh info`)
+    C_LINE_NM,
+    D_LINE_NM,
+    F_LINE_NM,
+    G_LINE_NM,
+    NORMAL_LINE,
+    NUM_COEFFICIENTS,
+    POWERS,
+)
 
 __all__ = [
     "D_LINE_NM",
@@ -34,14 +43,6 @@ __all__ = [
     "wavelength_basis",
     "basis_index",
 ]
-
-D_LINE_NM = 587.5618  # helium d
-F_LINE_NM = 486.1327  # hydrogen F
-C_LINE_NM = 656.2725  # hydrogen C
-G_LINE_NM = 435.8343  # mercury g
-
-POWERS = (2, 1, -1, -2, -3, -4, -5, -6)  # powers of x = lambda^2 in the D terms
-NUM_COEFFICIENTS = 1 + 3 + 3 + len(POWERS)
 
 
 def constant_coefficients(n: float) -> list[float]:
@@ -89,11 +90,7 @@ def coefficient_index(coefficients: Float[ArrayLike, "... 15"], wavelength_nm) -
     return jnp.sqrt(jnp.maximum(n2, 1e-6))
 
 
-# Normal line of the relative partial dispersion P_gF = (n_g - n_F) / (n_F - n_C) against
-# V_d, least-squares over the 1609 catalog glasses (SCHOTT, OHARA, HOYA, HIKARI, CDGM,
-# SUMITA) that state n_d and V_d; rms scatter 0.011. Re-derived and checked by
-# experiments/glass_models.py (SCHOTT's published line, 0.6438 - 0.001682 V_d, is close).
-NORMAL_LINE = (0.64797, -0.001714)
+# NORMAL_LINE: the catalogs' P_gF normal line (defined, with the lines, in `_numpy_index`)
 
 
 def _inv2(wavelength_nm):

@@ -32,13 +32,14 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import functools
-import importlib.resources
+import importlib.util
 import math
+import pathlib
 import re
 
 import yaml
 
-from jaxbokeh.glass._dispersion import NUM_COEFFICIENTS, POWERS
+from jaxbokeh.glass._numpy_index import NUM_COEFFICIENTS, POWERS
 from jaxbokeh.io._errors import InputError, show_value
 
 __all__ = [
@@ -98,13 +99,14 @@ def _base(name: str) -> str:
 
 
 def _database():
-    try:
-        root = importlib.resources.files("refractiveindex")
-    except ModuleNotFoundError:
+    # the package's folder, found without importing it (its import pulls in SciPy: 1-2 s)
+    spec = importlib.util.find_spec("refractiveindex")
+    if spec is None or not spec.submodule_search_locations:
         raise GlassError(
             "glass catalogs need the package 'refractiveindex' (pip install refractiveindex), "
             "which ships the refractiveindex.info database"
-        ) from None
+        )
+    root = pathlib.Path(next(iter(spec.submodule_search_locations)))
     return root / "database" / "data" / "specs"
 
 

@@ -356,10 +356,10 @@ def _parse_barrel(v: Any, surfaces: list[SurfaceSpec], problems: list[str]):
 
 def _parse_solver(v: Any, problems: list[str]) -> tuple[str, int] | None:
     """`solver: {method: NAME, iterations: K}` (names: jaxbokeh.solvers.SOLVERS)."""
-    from jaxbokeh.solvers._false_position import SOLVERS
-
     if v is None:
         return None
+    from jaxbokeh.solvers._false_position import SOLVERS  # (JAX) only for a lens naming one
+
     if not isinstance(v, Mapping) or set(v) - {"method", "iterations"} or "method" not in v:
         problems.append(f"solver: expected {{method: NAME, iterations: K}}, got {_show(v)}")
         return None
@@ -406,6 +406,7 @@ def _resolve_glasses(surfaces, source, catalogs, problems, notes) -> None:
     `fallback: true` (Zemax GLAS) are placeholders, never data: the name must resolve
     (unless `nd_vd`). `not_in_catalogs: true` says the stated n_d/V_d are the data.
     """
+    from jaxbokeh.glass._numpy_index import coefficient_index_numpy
     from jaxbokeh.io._glass_catalog import GlassError, find_glass, is_plain_match
 
     for i, s in enumerate(surfaces):
@@ -435,7 +436,7 @@ def _resolve_glasses(surfaces, source, catalogs, problems, notes) -> None:
                     f"{path}: {e} (and no nd/vd to fall back on), got {show_value(s.glass)}"
                 )
             continue
-        nd_cat = float(g.index(587.5618))
+        nd_cat = float(coefficient_index_numpy(g.coefficients, 587.5618))  # float64, no JAX
         if data and abs(nd_cat - s.nd) > ND_MISMATCH:
             msg = (
                 f"{path}: {how} has n_d {nd_cat:.6f}, but the surface states nd {s.nd!r}: "

@@ -15,6 +15,7 @@ from jaxbokeh._lazy import attach
 if TYPE_CHECKING:
     from jaxbokeh.lens._build import lens_from_prescription, rebuild_proxies, surface_params
     from jaxbokeh.lens._paraxial import ParaxialData, focus_at_infinity, paraxial, paraxial_trace
+    from jaxbokeh.lens._paraxial64 import indices64, paraxial64, proxy_widths64
     from jaxbokeh.lens._spec import GlassWarning, Prescription, SurfaceSpec
     from jaxbokeh.lens._system import (
         C_LINE_NM,
@@ -37,9 +38,12 @@ __all__ = [
     "SurfaceParams",
     "SurfaceSpec",
     "focus_at_infinity",
+    "indices64",
     "lens_from_prescription",
     "paraxial",
+    "paraxial64",
     "paraxial_trace",
+    "proxy_widths64",
     "rebuild_proxies",
     "surface_params",
 ]

@@ -21,6 +21,9 @@ surface and n' the image-space index:
   s' = -n' y / w after the last vertex with lateral magnification m = n_0 u_0 / w
   (Lagrange invariant) and working F-number 1 / (2 |w|) = 1 / (2 n' |u'|).
 
+The formulas after the trace live in `_paraxial64.first_order`, shared with the NumPy
+float64 path that `jaxbokeh info` takes (`paraxial64`, no JAX).
+
 Conventions (Smith, Modern Optical Engineering, ch. 2-4): lengths in mm, z = 0 at the
 first vertex, +z toward the image, distances signed along +z. Infinite values (an image
 or a pupil at infinity) come out as +inf.
@@ -36,6 +39,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from jaxbokeh._arrays import safe_div
+from jaxbokeh.lens._paraxial64 import first_order
 from jaxbokeh.lens._system import D_LINE_NM, LensSystem
 
 __all__ = ["ParaxialData", "paraxial", "focus_at_infinity", "paraxial_trace"]
@@ -135,45 +139,10 @@ def paraxial(lens: LensSystem, wavelength_nm=D_LINE_NM, object_distance=math.inf
     """
     ys, nus, n_after = paraxial_trace(lens, jnp.array([1.0, 0.0]), jnp.array([0.0, 1.0]),
                                       wavelength_nm)  # fmt: skip
-    n_img, n_obj = n_after[-1], lens.object_index
-    (ya, yb), (wa, wb) = ys[-1], nus[-1]
-    ya_s, yb_s = ys[lens.stop]
-    power = -wa
-    efl = n_img / power
-    bfl = -n_img * ya / wa
-    ffl = wb / wa
-    last_vertex = jnp.sum(lens.thickness[:-1])
-    epd = 2 * lens.semi_diameter[lens.stop] / jnp.abs(ya_s)
-    z_ep = yb_s / ya_s  # chief ray y_stop = A y1 + B u1 = 0 with y1 = -z_EP u1
-    # chief ray (u0 = 1) after the last surface, and where it crosses the axis
-    y_c, w_c = -z_ep * ya + yb, -z_ep * wa + wb
-    xp = _ratio(-n_img * y_c, w_c)
-    xpd = epd * jnp.abs(ya + xp * wa / n_img)  # marginal ray from infinity at the exit pupil
-    # marginal ray from the axial object point through the rim of the entrance pupil
     s = jnp.asarray(object_distance, lens.dtype)
-    r_ep = epd / 2
-    u0 = _ratio(r_ep, z_ep + s)
-    y1 = r_ep - z_ep * u0
-    y_m, w_m = y1 * ya + u0 * yb, y1 * wa + u0 * wb
-    return ParaxialData(
-        efl=efl,
-        bfl=bfl,
-        fno=efl / epd,
-        epd=epd,
-        total_track=jnp.sum(lens.thickness),
-        image_distance=lens.thickness[-1],
-        entrance_pupil_z=z_ep,
-        ffl=ffl,
-        front_principal_z=ffl + n_obj / power,
-        rear_principal_z=last_vertex + bfl - efl,
-        exit_pupil_z=last_vertex + xp,
-        exit_pupil_from_last_vertex=xp,
-        xpd=xpd,
-        object_distance=s,
-        paraxial_image_distance=_ratio(-n_img * y_m, w_m),
-        magnification=_ratio(n_obj * u0, w_m),
-        working_fno=_ratio(jnp.ones_like(w_m), 2 * jnp.abs(w_m)),
-    )
+    data = first_order(ys, nus, n_after[-1], lens.object_index, lens.thickness,
+                       lens.semi_diameter[lens.stop], lens.stop, s, _ratio, jnp)  # fmt: skip
+    return ParaxialData(**data)
 
 
 def focus_at_infinity(lens: LensSystem, wavelength_nm=D_LINE_NM) -> LensSystem:
