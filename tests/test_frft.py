@@ -353,6 +353,51 @@ def test_float32_without_x64():
     assert float(res.stdout.split()[-1]) <= 1e-6
 
 
+def test_host_devices_do_not_change_the_result():
+    """XLA:CPU runs an FFT on one core, so the chirp rows are shared out over the host
+    devices; the blocks keep their shape, so 1 and 3 devices agree bitwise in the
+    values and the gradient in x (d/dalpha, a sum over rows, to rounding), and a vmap over
+    per-wavelength orders (`ringing`) goes through the sharding."""
+    code = textwrap.dedent(
+        """
+        import os
+        os.environ["XLA_FLAGS"] = "--xla_force_host_platform_device_count=3"
+        import jax, jax.numpy as jnp, numpy as np
+        jax.config.update("jax_enable_x64", True)
+        from jaxbokeh.fourier import frft, frft2, ringing
+        assert jax.local_device_count() == 3
+        rng = np.random.default_rng(1)
+        x = rng.standard_normal((2, 64, 64)) + 1j * rng.standard_normal((2, 64, 64))
+        w = jnp.asarray(rng.uniform(0.5, 1.5, x.shape))
+        tex = jnp.asarray(rng.uniform(0, 1, (3, 24, 24)))
+        for dt in (jnp.complex64, jnp.complex128):
+            z = jnp.asarray(x, dt)
+            runs = []
+            for dev in (1, 3):
+                def loss(z, a, dev=dev):
+                    out = frft2(z, a, block_elems=256, devices=dev)
+                    return jnp.sum(w * jnp.abs(out) ** 2)
+                g = jax.grad(loss, argnums=(0, 1))(z, 0.15)
+                one = frft(z, 1.3, axis=1, block_elems=256, devices=dev)
+                runs.append([frft2(z, -0.3, block_elems=256, devices=dev), one, *g])
+            for other in runs[1:]:
+                for a, b in zip(runs[0][:3], other[:3], strict=True):
+                    assert np.array_equal(np.asarray(a), np.asarray(b))
+                # d/dalpha sums the rows' contributions: per device, then across devices
+                tol = 1e-5 if dt == jnp.complex64 else 1e-12
+                np.testing.assert_allclose(other[3], runs[0][3], rtol=tol)
+        alphas = jnp.asarray([0.1, 0.15, 0.2])
+        stack = ringing(tex, alphas)  # a vmap over the orders, through the shard_map
+        for t, a, r in zip(tex, alphas, stack, strict=True):
+            np.testing.assert_allclose(r, ringing(t, a), rtol=0, atol=1e-13)
+        print("ok")
+        """
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.split()[-1] == "ok"
+
+
 def test_bad_inputs_raise():
     with pytest.raises(ValueError, match="even"):
         frft(jnp.ones(7), 0.5)
@@ -362,3 +407,5 @@ def test_bad_inputs_raise():
         frft(jnp.ones(8), 0.5, method="nope")
     with pytest.raises(ValueError, match="pair"):
         frft2(jnp.ones((8, 8)), jnp.ones(3))
+    with pytest.raises(ValueError, match="devices"):
+        frft2(jnp.ones((8, 8)), 0.5, devices=0)

@@ -30,12 +30,19 @@ def _order(alpha, dtype) -> Array:
 
 
 def _last_axis(
-    x: Array, alpha: Array, method: str, oversample: int, block_elems: int | None = None
+    x: Array,
+    alpha: Array,
+    method: str,
+    oversample: int,
+    block_elems: int | None = None,
+    devices: int | None = None,
 ) -> Array:
     n = x.shape[-1]
     check_length(n)
+    if devices is not None and (not isinstance(devices, int) or devices < 1):
+        raise ValueError(f"devices must be a positive integer or None, got {devices!r}")
     if method == "chirp":
-        return chirp_frft(x, alpha, block_elems)
+        return chirp_frft(x, alpha, block_elems, devices)
     if method == "dfrft":
         return candan_frft(x, alpha)
     if method == "matrix":
@@ -45,7 +52,9 @@ def _last_axis(
     raise ValueError(f"unknown FrFT method {method!r}; expected one of {METHODS}")
 
 
-@functools.partial(jax.jit, static_argnames=("axis", "method", "oversample", "block_elems"))
+@functools.partial(
+    jax.jit, static_argnames=("axis", "method", "oversample", "block_elems", "devices")
+)
 def frft(
     x: Inexact[Array, ...],
     alpha: ArrayLike,
@@ -54,6 +63,7 @@ def frft(
     method: str = "chirp",
     oversample: int = 1,
     block_elems: int | None = None,
+    devices: int | None = None,
 ) -> Complex[Array, ...]:
     """Fractional Fourier transform of order `alpha` along `axis` (batched over the rest).
 
@@ -76,6 +86,9 @@ def frft(
         oversample: input interpolation factor of "direct" (linear taps, as GPU textures).
         block_elems: "chirp" transforms rows in blocks of about this many samples
             (default 8192, the fastest on XLA:CPU; a speed knob, results identical).
+        devices: "chirp" on XLA:CPU shares the row blocks out over this many host devices
+            (default: every local one, see `jaxbokeh.use_cpu_cores`; XLA:CPU runs an FFT
+            on one core). A speed knob: the result is the same bitwise for any count.
 
     Returns:
         Complex array of x's shape. Accuracy (chirp): relative L2 ~2e-7 (complex64) and
@@ -86,10 +99,11 @@ def frft(
     x = as_complex(x)
     alpha = _order(alpha, x.dtype)
     x = jnp.moveaxis(x, axis, -1)
-    return jnp.moveaxis(_last_axis(x, alpha, method, oversample, block_elems), -1, axis)
+    out = _last_axis(x, alpha, method, oversample, block_elems, devices)
+    return jnp.moveaxis(out, -1, axis)
 
 
-@functools.partial(jax.jit, static_argnames=("method", "oversample", "block_elems"))
+@functools.partial(jax.jit, static_argnames=("method", "oversample", "block_elems", "devices"))
 def frft2(
     x: Inexact[Array, "... ny nx"],
     alpha: ArrayLike,
@@ -97,6 +111,7 @@ def frft2(
     method: str = "chirp",
     oversample: int = 1,
     block_elems: int | None = None,
+    devices: int | None = None,
 ) -> Complex[Array, "... ny nx"]:
     """Separable 2-D FrFT over the last two axes: `frft` along -1, then along -2.
 
@@ -112,6 +127,6 @@ def frft2(
     if alpha.shape != (2,):
         raise ValueError(f"frft2 order must be a scalar or a pair, got shape {alpha.shape}")
     ay, ax = _order(alpha[0], x.dtype), _order(alpha[1], x.dtype)
-    out = _last_axis(x, ax, method, oversample, block_elems)
+    out = _last_axis(x, ax, method, oversample, block_elems, devices)
     out = jnp.swapaxes(out, -1, -2)
-    return jnp.swapaxes(_last_axis(out, ay, method, oversample, block_elems), -1, -2)
+    return jnp.swapaxes(_last_axis(out, ay, method, oversample, block_elems, devices), -1, -2)

@@ -24,7 +24,16 @@ Implementation (per row, length N):
   vanishes there);
 * the convolution is split in its even and odd input phases (polyphase), so only the
   output samples that survive the 2x decimation are computed: two length-2N linear
-  convolutions, i.e. three length-2N FFTs, instead of one length-4N FFT pair;
+  convolutions. Their length-2N FFTs are split once more, in even and odd frequency bins
+  (the zero-padded half of the input and the dropped half of the output are never
+  transformed), so every FFT has length N: per row two inverse FFTs for the half-sample
+  interpolation (one at the bokeh orders k = 0), four forward and two inverse for the
+  convolution, each group one batched call, instead of two length-N and three length-2N
+  FFTs (experiments/bench_frft.py, `baseline`). The sign modulations of the centred DFT,
+  the chirps, the bin twiddles and the output factor are folded into O(N) tables;
+* on XLA:CPU an FFT or a fused loop runs on one core: the rows are shared out over the
+  host devices (`jaxbokeh.use_cpu_cores`), in blocks of the same shape as on one device,
+  so the result does not depend on the number of devices (bitwise);
 * at integer orders (beta == 0) the exact result F^k x is returned; the derivatives (in x
   and in the order) still come from the chirp pipeline, so d/da is continuous through 0.
 """
@@ -36,6 +45,7 @@ import math
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.sharding import Mesh, PartitionSpec as P
 from jaxtyping import Array, Complex, Float
 
 from jaxbokeh.fourier._grid import (
@@ -63,23 +73,33 @@ def reduce_order(alpha) -> tuple[Array, Array]:
     return jnp.mod(big, 4).astype(jnp.int32), alpha - big
 
 
-def _start(k: Array, x: Complex[Array, "... n"]) -> tuple[Array, Array]:
-    """(y, Y) = (F^(k-1) x, F^k x), one length-N FFT whichever the branch."""
+def _start(k: Array, x: Complex[Array, "... n"], tabs) -> tuple[Array, Array]:
+    """(r, Y): Y = F^k x, and r (2, ..., n) with r[0] = ifft(sgn y) for y = F^(k-1) x and
+    r[1] the same for the half-sample shift of y (`_half_shift_table`); y = s0 sgn r[0]
+    with sgn = (-1)^i and s0 = (-1)^(N/2) sqrt(N) (`centred_idft` without its outer
+    factors, which live in the chirp table). One batched inverse FFT at k = 0."""
+    sgn, shift = tabs
+
+    def from_y(y, spectrum):
+        n = y.shape[-1]
+        raw = y * (sgn / ((-1) ** (n // 2) * math.sqrt(n)))
+        return jnp.stack([raw, jnp.fft.ifft(spectrum * shift)]), spectrum
+
     branches = (
-        lambda x: (centred_idft(x), x),
-        lambda x: (x, centred_dft(x)),
-        lambda x: (centred_dft(x), parity(x)),
-        lambda x: (parity(x), centred_idft(x)),
+        lambda x: (jnp.fft.ifft(jnp.stack([x * sgn, x * shift])), x),
+        lambda x: from_y(x, centred_dft(x)),
+        lambda x: from_y(centred_dft(x), parity(x)),
+        lambda x: from_y(parity(x), centred_idft(x)),
     )
     return jax.lax.switch(k, branches, x)
 
 
-def _half_shift(spectrum: Complex[Array, "... n"]) -> Array:
-    """Band-limited samples at n + 1/2 of the signal whose centred spectrum is given."""
-    n = spectrum.shape[-1]
+def _half_shift_table(n: int) -> np.ndarray:
+    """sgn w: the centred spectrum's weights w = exp(i pi k / N) of the samples at n + 1/2
+    (Nyquist bin: cos(pi (n + 1/2)) = 0), times the (-1)^i of `centred_idft`."""
     k = np.arange(n) - n // 2
-    w = np.where(k == -n // 2, 0.0, np.exp(1j * np.pi * k / n))  # Nyquist: cos(pi (n+1/2)) = 0
-    return centred_idft(spectrum * jnp.asarray(w, spectrum.dtype))
+    w = np.where(k == -n // 2, 0.0, np.exp(1j * np.pi * k / n))
+    return w * (1 - 2 * (np.arange(n) % 2))
 
 
 def _phase(theta: Float[Array, " m"], r=1.0) -> Array:
@@ -88,85 +108,126 @@ def _phase(theta: Float[Array, " m"], r=1.0) -> Array:
 
 
 def _tables(n: int, beta: Array, cdtype) -> tuple[Array, ...]:
-    """Chirps and kernel spectra of the core at order 1 + beta, in `table_dtype`.
+    """Tables of the core at order 1 + beta, computed in `table_dtype`, stored in `cdtype`.
 
     Phases are 2 pi coef j^2 / (8N) on half-sample indices j (`_phases.turns`): input
-    chirp coef = -tan(phi/2) at j = 2m (even) and 2m + 1 (odd), kernel coef = csc(phi)
-    at the lags 2d and 2d - 1 of the two polyphase convolutions.
+    chirp coef = -tan(phi/2) at j = 2m (even phase p = 0) and 2m + 1 (odd, p = 1), kernel
+    coef = csc(phi) at the lags 2d and 2d - 1 of the two polyphase convolutions. A
+    length-2N FFT of a zero-padded length-N input a is, in even bins q = 0, fft(a) and in
+    odd bins q = 1, fft(a t) with t = exp(-i pi i / N); the first N samples of a length-2N
+    inverse FFT of S are (ifft(S_even) + conj(t) ifft(S_odd)) / 2. Returned:
+    `cin` (q, p, N) = s0 sgn chirp_p t^q, `ker` (q, p, N) the kernels' bins, `cout` (q, N)
+    = A_phi / (2 sqrt N) chirp_0 conj(t)^q / 2, and the `_start` tables (sgn, sgn w).
     """
     beta = jnp.asarray(beta)
     co = coefficients(beta.astype(table_dtype(cdtype, beta.dtype)))
     m = np.arange(n) - n // 2
     d = np.arange(2 * n)
     d = np.where(d < n, d, d - 2 * n)  # lag (in output samples) of each circular slot
+    sgn = 1 - 2 * (np.arange(n) % 2)
+    twiddle = np.exp(-1j * np.pi * np.arange(n) / n)
 
     def chirp(j, sign, coef):
         return _phase(sign * 2 * np.pi * turns(coef, j, n))
 
     chi_e = chirp(2 * m, -1, co.tan_half)
-    chi_o = chirp(2 * m + 1, -1, co.tan_half)
-    ker_e = jnp.fft.fft(chirp(2 * d, 1, co.csc))
-    ker_o = jnp.fft.fft(chirp(2 * d - 1, 1, co.csc))
+    cdt = chi_e.dtype
+    chi = jnp.stack([chi_e, chirp(2 * m + 1, -1, co.tan_half)])
+    chi = chi * jnp.asarray((-1) ** (n // 2) * math.sqrt(n) * sgn, cdt)
+    cin = jnp.stack([chi, chi * jnp.asarray(twiddle, cdt)])
+    ker = jnp.fft.fft(jnp.stack([chirp(2 * d, 1, co.csc), chirp(2 * d - 1, 1, co.csc)]))
+    ker = jnp.stack([ker[:, 0::2], ker[:, 1::2]])
     # A_phi times the half-sample spacing 1 / (2 sqrt N) of the Riemann sum
-    chi_out = _phase(co.amp_phase, co.amp_abs / (2 * math.sqrt(n))) * chi_e
-    return tuple(t.astype(cdtype) for t in (chi_out, chi_e, chi_o, ker_e, ker_o))
+    amp = _phase(co.amp_phase, co.amp_abs / (4 * math.sqrt(n)))
+    chi_out = amp * chi_e
+    cout = jnp.stack([chi_out, chi_out * jnp.asarray(np.conj(twiddle), cdt)])
+    tabs = (cin, ker, cout, jnp.asarray(sgn, cdt), jnp.asarray(_half_shift_table(n), cdt))
+    return tuple(t.astype(cdtype) for t in tabs)
 
 
-def _core(tables: tuple[Array, ...], y: Array, y_odd: Array) -> Array:
-    """F^(1 + beta) from the even (y) and odd (y_odd) half-samples, |beta| <= 1/2."""
-    n = y.shape[-1]
-    chi_out, chi_e, chi_o, ker_e, ker_o = tables
-    spec = jnp.fft.fft(y * chi_e, n=2 * n) * ker_e + jnp.fft.fft(y_odd * chi_o, n=2 * n) * ker_o
-    return chi_out * jnp.fft.ifft(spec)[..., :n]
+def _core(tables: tuple[Array, ...], r: Array) -> Array:
+    """F^(1 + beta) from the `_start` pair r (2, ..., n), |beta| <= 1/2."""
+    cin, ker, cout = (t[..., None, :] for t in tables[:3])
+    spec = jnp.sum(jnp.fft.fft(r * cin) * ker, axis=1)  # (q, p, ..., n) -> (q, ..., n)
+    return jnp.sum(jnp.fft.ifft(spec) * cout, axis=0)
+
+
+def _rows(shared: tuple, x: Complex[Array, "rows n"]) -> Array:
+    """The transform of a block of rows (`shared` = (k, beta, tables))."""
+    k, beta, tables = shared
+    r, spectrum = _start(k, x, tables[3:])
+    out = _core(tables, r)
+    # integer orders: exact value F^k x, derivatives (in x and a) still the pipeline's, so
+    # they stay continuous in the order
+    snap = jax.lax.stop_gradient(spectrum - out)
+    return out + jnp.where(beta == 0, snap, jnp.zeros_like(snap))
 
 
 def chirp_frft(
-    x: Complex[Array, "... n"], alpha, block_elems: int | None = None
+    x: Complex[Array, "... n"],
+    alpha,
+    block_elems: int | None = None,
+    devices: int | None = None,
 ) -> Complex[Array, "... n"]:
     """F^alpha along the last axis of complex `x` (Ozaktas 1996; see the module docstring),
-    in blocks of rows of about `block_elems` samples (default `BLOCK_ELEMS`)."""
+    in blocks of rows of about `block_elems` samples (default `BLOCK_ELEMS`), shared out
+    over `devices` host devices (default: every local device; CPU only)."""
     check_length(x.shape[-1])
     if x.dtype != complex_dtype(x.dtype):
         raise TypeError(f"chirp_frft expects complex input, got {x.dtype}")
     n = x.shape[-1]
     k, beta = reduce_order(jnp.asarray(alpha))
-    tables = _tables(n, beta, x.dtype)
-
-    def rows(xb):
-        y, spectrum = _start(k, xb)
-        out = _core(tables, y, _half_shift(spectrum))
-        # integer orders: exact value F^k x, derivatives (in x and a) still the pipeline's,
-        # so they stay continuous in the order
-        snap = jax.lax.stop_gradient(spectrum - out)
-        return out + jnp.where(beta == 0, snap, jnp.zeros_like(snap))
-
+    shared = (k, beta, _tables(n, beta, x.dtype))
     if jax.default_backend() != "cpu":  # one batched pass: a loop of small steps idles a GPU
-        return rows(x)
-    return _by_row_blocks(rows, x, block_elems)
+        return _rows(shared, x.reshape(-1, n)).reshape(x.shape)
+    return _by_row_blocks(_rows, shared, x, block_elems, devices)
 
 
-def _by_row_blocks(fn, x: Array, block_elems: int | None = None) -> Array:
-    """fn over blocks of rows of x (a `lax.map`), each about `block_elems` samples
-    (default: the module's `BLOCK_ELEMS`, read at trace time).
+def _by_row_blocks(fn, shared, x: Array, block_elems=None, devices=None) -> Array:
+    """fn(shared, block) over blocks of rows of x (a `lax.map`), each about `block_elems`
+    samples (default: the module's `BLOCK_ELEMS`, read at trace time), the blocks shared
+    out over `devices` host devices (default all local ones) when there are enough.
 
-    The pipeline makes ~10 temporaries of twice the input's size. Row blocks that fit in
-    cache, with buffers reused from one loop step to the next, run 2-3x faster on XLA:CPU
-    than the whole array at once (1024^2 complex64: 88 -> 29 ms per axis; 2048^2: 381 ->
-    151-216 ms), where page faults and memory traffic of fresh 16-64 MB buffers dominate
-    the FFTs. `python experiments/bench_frft.py configs/experiments/bench_frft_blocks.yaml`
-    (1 to 64 rows per block; `frft(..., block_elems=)`):
-    8192 samples was best at N = 1024, within noise of the best at 512 and 2048.
+    The pipeline makes ~10 temporaries of four times the block's size. Row blocks that fit
+    in cache, with buffers reused from one loop step to the next, run 2-3x faster on
+    XLA:CPU than the whole array at once, where page faults and memory traffic of fresh
+    16-64 MB buffers dominate the FFTs.
+    `python experiments/bench_frft.py configs/experiments/bench_frft_blocks.yaml`
+    (1 to 64 rows per block; `frft(..., block_elems=)`): 8192 samples is within noise of
+    the best at N = 512 to 2048.
+
+    Every block has the same shape whatever the number of devices (rows are padded to a
+    whole number of blocks per device), so each row is computed by the same code.
     """
     n = x.shape[-1]
-    lead = x.shape[:-1]
     flat = x.reshape(-1, n)
     nrows = flat.shape[0]
     per = max(1, (BLOCK_ELEMS if block_elems is None else block_elems) // n)
-    if nrows <= per:
-        return fn(flat).reshape(x.shape)
-    nblocks = -(-nrows // per)
-    pad = nblocks * per - nrows
-    if pad:
-        flat = jnp.concatenate([flat, jnp.zeros((pad, n), flat.dtype)])
-    out = jax.lax.map(fn, flat.reshape(nblocks, per, n)).reshape(-1, n)
-    return out[:nrows].reshape(*lead, n)
+    ndev = jax.local_device_count() if devices is None else min(devices, jax.local_device_count())
+    if ndev > 1 and nrows >= ndev * per:
+        total = -(-nrows // (ndev * per)) * ndev * per
+        mesh = Mesh(np.array(jax.local_devices()[:ndev]), ("rows",))
+        run = jax.shard_map(
+            lambda s, b: _blocks(fn, s, b, per),
+            mesh=mesh, in_specs=(P(), P("rows")), out_specs=P("rows"), check_vma=False,
+        )  # fmt: skip
+        out = run(shared, _pad_rows(flat, total))
+    elif nrows <= per:
+        out = fn(shared, flat)
+    else:
+        out = _blocks(fn, shared, _pad_rows(flat, -(-nrows // per) * per), per)
+    return out[:nrows].reshape(x.shape)
+
+
+def _pad_rows(flat: Array, total: int) -> Array:
+    pad = total - flat.shape[0]
+    return jnp.concatenate([flat, jnp.zeros((pad, flat.shape[1]), flat.dtype)]) if pad else flat
+
+
+def _blocks(fn, shared, flat: Array, per: int) -> Array:
+    """fn over consecutive blocks of `per` rows (the row count is a multiple of per)."""
+    n = flat.shape[-1]
+    if flat.shape[0] == per:
+        return fn(shared, flat)
+    out = jax.lax.map(lambda b: fn(shared, b), flat.reshape(-1, per, n))
+    return out.reshape(-1, n)
