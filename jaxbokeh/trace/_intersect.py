@@ -84,17 +84,17 @@ def conic_normal_slope(o, d, t, c, k):
 def _bend_along(bend, ray, length):
     """Bound on |f''| along the ray's segment [0, length] from (px, py): the curvature
     envelope at the segment's largest radius (at an end: r is convex along a line) x
-    (dx^2 + dy^2). The envelope is a running maximum, so its value at knot j is the sum of
-    its first value and the steps up to j: a sum of selects instead of a gather (XLA:CPU
-    does not vectorize gathers)."""
+    (dx^2 + dy^2). The envelope's knot j covers radii up to (j + 1) r_out / knots: a chain
+    of selects from the outermost knot in (XLA:CPU does not vectorize gathers)."""
     table, r_out = bend
     px, py, dx, dy = ray
     r2 = jnp.maximum(px * px + py * py, (px + length * dx) ** 2 + (py + length * dy) ** 2)
     knots = table.shape[-1]
     pos = jnp.sqrt(r2) * (knots / jnp.where(r_out > 0, r_out, 1))
-    steps = jnp.diff(table)  # >= 0
-    m = table[0] + sum(jnp.where(pos >= j + 1, steps[j], 0) for j in range(knots - 1))
-    return jnp.where(pos < knots, m, jnp.asarray(jnp.inf, m.dtype)) * (dx * dx + dy * dy)
+    m = jnp.where(pos < knots, table[knots - 1], jnp.asarray(jnp.inf, table.dtype))
+    for j in range(knots - 2, -1, -1):
+        m = jnp.where(pos < j + 1, table[j], m)
+    return m * (dx * dx + dy * dy)
 
 
 def _cylinder(px, py, dx, dy, radius):
@@ -118,7 +118,8 @@ def _cylinder(px, py, dx, dy, radius):
 
 
 def asphere_hit(
-    o, d, surf: SurfaceParams, solver, tol, implicit=True, certify=True, *, iterates=False
+    o, d, surf: SurfaceParams, solver, tol, implicit=True, certify=True, *, iterates=False,
+    live=None,
 ):
     """Hit distance t, g = (dz/dr)/r at the hit, and a status code, on an asphere.
 
@@ -132,7 +133,8 @@ def asphere_hit(
     through the solver's iterations instead of stopping them (for benchmarks of the two
     gradient treatments). `iterates=True` returns the hit after each of the solver's
     iterations, stacked along a new first axis (`AbstractRootSolver.iterates`: one pass
-    measures every count, `jaxbokeh.tune_lens`).
+    measures every count, `jaxbokeh.tune_lens`). `live` (optional, per ray): rays whose
+    result the caller uses; the others may skip the double-crossing test.
     """
     stop = jax.lax.stop_gradient if implicit else (lambda x: x)
     c, k, even, odd = surf.curvature, surf.conic, surf.even, surf.odd
@@ -196,9 +198,22 @@ def asphere_hit(
         # crosses inside (report the exit; the tracer calls it vignetted) or it crosses
         # twice, which the bound cannot rule out (AMBIGUOUS)
         leaves = ends & cut & (fa <= 0) & (fb < 0)
-        mw = stop(_bend_along(bend, start, hi - lo)) * (hi - lo) ** 2
-        u = jnp.clip(0.5 + safe_div(fb - fa, mw), 0, 1)
-        crossing = fa * (1 - u) + fb * u + 0.5 * mw * u * (1 - u) >= 0
+
+        def crossing_test(args):
+            bend, start, lo, hi, fa, fb = args
+            mw = _bend_along(bend, start, hi - lo) * (hi - lo) ** 2
+            u = jnp.clip(0.5 + safe_div(fb - fa, mw), 0, 1)
+            return fa * (1 - u) + fb * u + 0.5 * mw * u * (1 - u) >= 0
+
+        # rare: a chunk where no live ray leaves the cylinder skips the bound (the rays
+        # that `live` marks dead are ignored by the caller)
+        need = leaves if live is None else leaves & live
+        crossing = jax.lax.cond(
+            jnp.any(need),
+            crossing_test,
+            lambda _: jnp.zeros_like(leaves),
+            jax.lax.stop_gradient((bend, start, lo, hi, fa, fb)),
+        )
         code = jnp.where(leaves & crossing, st.AMBIGUOUS, code)
         t = jnp.where(leaves & ~crossing, ta + hi, t)
     x, y = ox + t * dx, oy + t * dy

@@ -56,7 +56,7 @@ def _refract(d, nrm, mu):
     return (mu * dx + a * nx, mu * dy + a * ny, mu * dz + a * nz), tir
 
 
-def _hit(o, d, surf: SurfaceParams, solvers, tol, hit_options):
+def _hit(o, d, surf: SurfaceParams, solvers, tol, hit_options, live=None):
     implicit, certify = hit_options
     c, k = surf.curvature, surf.conic
     tol = jnp.where(surf.tolerance > 0, surf.tolerance, jnp.asarray(tol, surf.tolerance.dtype))
@@ -67,7 +67,7 @@ def _hit(o, d, surf: SurfaceParams, solvers, tol, hit_options):
         return t, g, status_code(found, st.OK, st.MISSED)
 
     def with_solver(solver):
-        return lambda _: asphere_hit(o, d, surf, solver, tol, implicit, certify)
+        return lambda _: asphere_hit(o, d, surf, solver, tol, implicit, certify, live=live)
 
     if len(solvers) == 1:
         iterative = with_solver(solvers[0])
@@ -93,7 +93,7 @@ def _step(solver, tol, record, hit_options, basis, stop, carry, surf):
         n2 = jnp.where(cat, basis_index(glass, lam2, powers), n_model)
     z = z - t_prev
     o, d = (x, y, z), (dx, dy, dz)
-    t, g, code = _hit(o, d, surf, solver, tol, hit_options)
+    t, g, code = _hit(o, d, surf, solver, tol, hit_options, live=fail == 0)
     hx, hy, hz = x + t * dx, y + t * dy, z + t * dz
     r2 = hx * hx + hy * hy
     outside = r2 > sd * sd  # outside the clear aperture wins over a hit behind the ray
