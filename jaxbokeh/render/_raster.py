@@ -52,6 +52,7 @@ from jaxbokeh._arrays import safe_div
 __all__ = ["Sensor", "rasterize"]
 
 _BOX = 1.0  # px: smallest box splat (a 1-px box is the bilinear splat of its centre)
+_SMALL = 2  # px: the footprint of chunks whose triangles are all up to 1 px
 
 
 class Sensor(eqx.Module):
@@ -109,45 +110,66 @@ class Sensor(eqx.Module):
         return (x0 - w * p / 2, x0 + w * p / 2, y0 - h * p / 2, y0 + h * p / 2)
 
 
+# Layout: the per-pixel work runs on flat (T,) arrays, one per vertex, edge, row and
+# column (Python lists unrolled at trace time), so that XLA:CPU fuses it into loops over
+# the triangles that it vectorizes; on arrays with the small axes (3 edges, k rows, k
+# columns) last it ran one scalar lane at a time. Triangles are (3 vertices, 2, T) arrays
+# between the steps. Reductions over their leading axes are written out (_over): jaxlib
+# 0.10.2's XLA:CPU miscompiled a fused jnp.sum over the major axis of (3, k, k, T) terms.
+
+
+def _over(op, x):
+    """op folded over the leading axis of x, one slice at a time."""
+    return functools.reduce(op, [x[i] for i in range(x.shape[0])])
+
+
+def _vertices(tri):
+    """Column and row coordinates of the three vertices: two tuples of (T,) arrays."""
+    return tuple(tri[i, 0] for i in range(3)), tuple(tri[i, 1] for i in range(3))
+
+
 @functools.partial(jax.custom_jvp, nondiff_argnums=(2, 3))
 def _coverage(u, v, k, delta):
-    """Signed exact coverage of triangles (T, 3 vertices) in local pixel coordinates
-    (u = column, v = row, all in [0, k]) on the k x k footprint: (T, rows, columns)."""
-    dtype = u.dtype
-    ua, va, ub, vb = u, v, jnp.roll(u, -1, axis=1), jnp.roll(v, -1, axis=1)
-    du, dv = ub - ua, vb - va
-    slope = dv * safe_div(1, du)
-    sgn = jnp.where(du > 0, 1, -1).astype(dtype)
-    cols = jnp.arange(k, dtype=dtype)
-    xl = jnp.clip(jnp.minimum(ua, ub)[..., None], cols, cols + 1)  # (T, 3, k)
-    xr = jnp.clip(jnp.maximum(ua, ub)[..., None], cols, cols + 1)
-    yl = va[..., None] + (xl - ua[..., None]) * slope[..., None]
-    yr = va[..., None] + (xr - ua[..., None]) * slope[..., None]
-    ylo, yhi = jnp.minimum(yl, yr)[..., None, :], jnp.maximum(yl, yr)[..., None, :]
-    rows = jnp.arange(k, dtype=dtype)[:, None]
-    lo, hi = ylo - rows, yhi - rows  # (T, 3, k rows, k cols)
-    span = yhi - ylo
-    # mean of clamp(t, 0, 1) for t uniform on [lo, hi]; well conditioned (lo, hi and their
-    # clamps differ from span by exact subtractions), except for 0 / 0 when span -> 0:
-    # below delta the midpoint (error <= span / 8, exact column sums)
-    flat = span <= delta
-    a, b = jnp.clip(lo, 0, 1), jnp.clip(hi, 0, 1)
-    above = jnp.maximum(hi, 1) - jnp.maximum(lo, 1)
-    mean = ((b - a) * (a + b) / 2 + above) * safe_div(1, span, ~flat)
-    mean = jnp.where(flat, jnp.clip((lo + hi) / 2, 0, 1), mean)
-    width = (sgn[..., None] * (xr - xl))[..., None, :]
-    return -jnp.sum(width * mean, axis=1)
+    """Signed exact coverage of triangles, vertices u (columns) and v (rows) as tuples of 3
+    (T,) arrays in local pixel coordinates (all in [0, k]), on the k x k footprint:
+    cov[row][column], each (T,)."""
+    dtype = u[0].dtype
+    terms = [[[] for _ in range(k)] for _ in range(k)]
+    for e in range(3):
+        ua, va, ub, vb = u[e], v[e], u[(e + 1) % 3], v[(e + 1) % 3]
+        du, dv = ub - ua, vb - va
+        slope = dv * safe_div(1, du)  # per edge, once per triangle
+        sgn = jnp.where(du > 0, 1, -1).astype(dtype)
+        umin, umax = jnp.minimum(ua, ub), jnp.maximum(ua, ub)
+        for c in range(k):
+            xl, xr = jnp.clip(umin, c, c + 1), jnp.clip(umax, c, c + 1)
+            yl, yr = va + (xl - ua) * slope, va + (xr - ua) * slope
+            ylo, yhi = jnp.minimum(yl, yr), jnp.maximum(yl, yr)
+            span = yhi - ylo
+            # mean of clamp(t, 0, 1) for t uniform on [lo, hi]; well conditioned (lo, hi
+            # and their clamps differ from span by exact subtractions), except for 0 / 0
+            # when span -> 0: below delta the midpoint (error <= span / 8, exact sums)
+            flat = span <= delta
+            inv = safe_div(1, span, ~flat)
+            width = sgn * (xr - xl)
+            for r in range(k):
+                lo, hi = ylo - r, yhi - r
+                a, b = jnp.clip(lo, 0, 1), jnp.clip(hi, 0, 1)
+                above = jnp.maximum(hi, 1) - jnp.maximum(lo, 1)
+                mean = ((b - a) * (a + b) / 2 + above) * inv
+                mean = jnp.where(flat, jnp.clip((lo + hi) / 2, 0, 1), mean)
+                terms[r][c].append(width * mean)
+    return tuple(tuple(-(t[0] + t[1] + t[2]) for t in row) for row in terms)
 
 
-def _slab(a, e, k):
-    """Parameter interval [t0, t1] of a + t e inside each unit slab [j, j + 1], j < k."""
-    cells = jnp.arange(k, dtype=a.dtype)
+def _slab(a, e, j):
+    """Parameter interval [t0, t1] of a + t e inside the unit slab [j, j + 1]."""
     ok = jnp.abs(e) > jnp.sqrt(jnp.finfo(a.dtype).tiny)
-    inv = safe_div(1, e, ok)[..., None]
-    ta, tb = (cells - a[..., None]) * inv, (cells + 1 - a[..., None]) * inv
-    inside = (a[..., None] >= cells) & (a[..., None] <= cells + 1)
-    t0 = jnp.where(ok[..., None], jnp.minimum(ta, tb), jnp.where(inside, 0, 1))
-    t1 = jnp.where(ok[..., None], jnp.maximum(ta, tb), jnp.where(inside, 1, 0))
+    inv = safe_div(1, e, ok)
+    ta, tb = (j - a) * inv, (j + 1 - a) * inv
+    inside = (a >= j) & (a <= j + 1)
+    t0 = jnp.where(ok, jnp.minimum(ta, tb), jnp.where(inside, 0, 1))
+    t1 = jnp.where(ok, jnp.maximum(ta, tb), jnp.where(inside, 1, 0))
     return t0, t1
 
 
@@ -161,29 +183,33 @@ def _coverage_jvp(k, delta, primals, tangents):
     u, v = primals
     du, dv = tangents
     cov = _coverage(u, v, k, delta)
-    eu, ev = jnp.roll(u, -1, axis=1) - u, jnp.roll(v, -1, axis=1) - v
-    tx0, tx1 = _slab(u, eu, k)  # columns: (T, 3, k)
-    ty0, ty1 = _slab(v, ev, k)  # rows
-    t0 = jnp.maximum(jnp.maximum(tx0[..., None, :], ty0[..., :, None]), 0)
-    t1 = jnp.maximum(jnp.minimum(jnp.minimum(tx1[..., None, :], ty1[..., :, None]), 1), t0)
-    first = (t1 - t0) * (t0 + t1) / 2  # int t dt; int (1 - t) dt = (t1 - t0) - first
-    rest = (t1 - t0) - first
-    va = du * ev - dv * eu
-    vb = jnp.roll(du, -1, axis=1) * ev - jnp.roll(dv, -1, axis=1) * eu
-    dcov = jnp.sum(va[..., None, None] * rest + vb[..., None, None] * first, axis=1)
+    terms = [[[] for _ in range(k)] for _ in range(k)]
+    for e in range(3):
+        f = (e + 1) % 3
+        eu, ev = u[f] - u[e], v[f] - v[e]
+        tx = [_slab(u[e], eu, c) for c in range(k)]  # columns
+        ty = [_slab(v[e], ev, r) for r in range(k)]  # rows
+        va = du[e] * ev - dv[e] * eu
+        vb = du[f] * ev - dv[f] * eu
+        for r in range(k):
+            for c in range(k):
+                t0 = jnp.maximum(jnp.maximum(tx[c][0], ty[r][0]), 0)
+                t1 = jnp.maximum(jnp.minimum(jnp.minimum(tx[c][1], ty[r][1]), 1), t0)
+                first = (t1 - t0) * (t0 + t1) / 2  # int t dt; int (1 - t) dt = (t1 - t0) - first
+                rest = (t1 - t0) - first
+                terms[r][c].append(va * rest + vb * first)
+    dcov = tuple(tuple(t[0] + t[1] + t[2] for t in row) for row in terms)
     return cov, dcov
 
 
 def _interval_fraction(lo, hi, k):
-    """Fraction of [lo, hi] (hi - lo > 0) in each unit cell [j, j + 1], j < k: (T, k)."""
-    cells = jnp.arange(k, dtype=lo.dtype)
-    inside = jnp.clip(hi[:, None], cells, cells + 1) - jnp.clip(lo[:, None], cells, cells + 1)
-    return inside / (hi - lo)[:, None]
+    """Fraction of [lo, hi] (hi - lo > 0) in each unit cell [j, j + 1], j < k: k (T,)."""
+    return [(jnp.clip(hi, j, j + 1) - jnp.clip(lo, j, j + 1)) / (hi - lo) for j in range(k)]
 
 
 def _box(tri):
-    """The triangle's bounding box widened to at least _BOX px: (lo, hi), each (T, 2)."""
-    lo, hi = jnp.min(tri, axis=1), jnp.max(tri, axis=1)
+    """The triangle's bounding box widened to at least _BOX px: (lo, hi), each (2, T)."""
+    lo, hi = _over(jnp.minimum, tri), _over(jnp.maximum, tri)
     centre, half = (lo + hi) / 2, jnp.maximum(hi - lo, _BOX) / 2
     return centre - half, centre + half
 
@@ -191,43 +217,45 @@ def _box(tri):
 def _fits(tri, k):
     """Whether each triangle and its box lie inside the k x k footprint at floor(box lo)."""
     lo, hi = _box(tri)
-    return jnp.all(hi - jnp.floor(lo) <= k, axis=-1)
+    return _over(jnp.logical_and, hi - jnp.floor(lo) <= k)
 
 
 def _footprint(tri, energy, k, limits):
-    """Pixel values of triangles (T, 3, 2) (pixel coordinates) with energies (T,) on their
+    """Pixel values of triangles (3, 2, T) (pixel coordinates) with energies (T,) on their
     k x k footprints: (origin (T, 2) as (row, column), values (T, k, k))."""
     dtype = tri.dtype
     eps = jnp.finfo(dtype).eps
     lo, hi = _box(tri)
-    fits = jnp.all(hi - jnp.floor(lo) <= k, axis=-1)
-    centroid = jnp.mean(tri, axis=1)  # fallback: a 1-px box at the centroid
-    lo = jnp.where(fits[:, None], lo, centroid - _BOX / 2)
-    hi = jnp.where(fits[:, None], hi, centroid + _BOX / 2)
-    origin = jax.lax.stop_gradient(jnp.clip(jnp.floor(lo), -k, limits))
-    local = tri - origin[:, None, :]
-    cov = _coverage(local[..., 0], local[..., 1], k, float(np.sqrt(np.finfo(dtype).eps)))
+    fits = _over(jnp.logical_and, hi - jnp.floor(lo) <= k)
+    centroid = _over(jnp.add, tri) / 3  # fallback: a 1-px box at the centroid
+    lo = jnp.where(fits, lo, centroid - _BOX / 2)
+    hi = jnp.where(fits, hi, centroid + _BOX / 2)
+    origin = jax.lax.stop_gradient(jnp.clip(jnp.floor(lo), -k, limits[:, None]))
+    u, v = _vertices(tri - origin)
+    cov = _coverage(u, v, k, float(np.sqrt(np.finfo(dtype).eps)))
     # one copy of cov for its sum and the pixels: recomputed in two fusions it can differ
     # by rounding, which 1 / tau would amplify into a flux error for degenerate triangles
     cov = jax.lax.optimization_barrier(cov)
-    area = jnp.sum(cov, axis=(1, 2))  # signed, = the triangle's area when it fits
+    area = functools.reduce(jnp.add, [x for row in cov for x in row])  # signed
     tau = jnp.sqrt(eps)
     denom = jnp.where(area >= 0, 1, -1).astype(dtype) * jnp.maximum(jnp.abs(area), tau)
     exact = jnp.where(fits, energy / denom, 0)
     share = jnp.where(fits, jnp.abs(area) / jnp.maximum(jnp.abs(area), tau), 0)
-    fx = _interval_fraction(lo[:, 0] - origin[:, 0], hi[:, 0] - origin[:, 0], k)
-    fy = _interval_fraction(lo[:, 1] - origin[:, 1], hi[:, 1] - origin[:, 1], k)
-    box = (energy * (1 - share))[:, None, None] * fy[:, :, None] * fx[:, None, :]
-    values = exact[:, None, None] * cov + box
-    return origin[:, ::-1].astype(jnp.int32), values
+    fx = _interval_fraction(lo[0] - origin[0], hi[0] - origin[0], k)
+    fy = _interval_fraction(lo[1] - origin[1], hi[1] - origin[1], k)
+    rest = energy * (1 - share)
+    values = [[exact * cov[r][c] + rest * fy[r] * fx[c] for c in range(k)] for r in range(k)]
+    values = jnp.stack([jnp.stack(row, -1) for row in values], -2)
+    return jnp.stack([origin[1], origin[0]], -1).astype(jnp.int32), values
 
 
-def _scatter(image, origin, values, k):
+def _scatter(image, origin, values, pad):
+    """Add values (T, k, k) at the (row, column) origins (T, 2) of an image padded by pad."""
     dims = jax.lax.ScatterDimensionNumbers(
         update_window_dims=(1, 2), inserted_window_dims=(), scatter_dims_to_operand_dims=(0, 1)
     )
     return jax.lax.scatter_add(
-        image, origin + k, values, dims, mode=jax.lax.GatherScatterMode.PROMISE_IN_BOUNDS
+        image, origin + pad, values, dims, mode=jax.lax.GatherScatterMode.PROMISE_IN_BOUNDS
     )
 
 
@@ -241,17 +269,17 @@ def _sub_triangle(tri, index, s):
     lattice = lambda *a: jnp.asarray(a, index.dtype)  # noqa: E731
     di = jnp.where(up, lattice(0, 1, 0), lattice(1, 1, 0))
     dj = jnp.where(up, lattice(0, 0, 1), lattice(0, 1, 1))
-    a = ((i + di).astype(dtype) / s.astype(dtype))[:, None]  # (3, 1)
-    b = ((j + dj).astype(dtype) / s.astype(dtype))[:, None]
-    v0, e1, e2 = tri[:, :1], tri[:, 1:2] - tri[:, :1], tri[:, 2:] - tri[:, :1]
-    return v0 + a * e1 + b * e2  # (T, 3, 2); shared lattice points are bitwise equal
+    a = ((i + di).astype(dtype) / s.astype(dtype))[:, None, None]  # (3, 1, 1)
+    b = ((j + dj).astype(dtype) / s.astype(dtype))[:, None, None]
+    v0, e1, e2 = tri[:1], tri[1:2] - tri[:1], tri[2:] - tri[:1]
+    return v0 + a * e1 + b * e2  # (3, 2, T); shared lattice points are bitwise equal
 
 
-def _direct(k, shape, tri, energy):
-    """Image (padded by k on each side) of triangles that fit their footprints."""
+def _direct(k, pad, shape, tri, energy):
+    """Image (padded by pad >= k on each side) of triangles that fit k x k footprints."""
     h, w = shape
-    image = jnp.zeros((h + 2 * k, w + 2 * k), tri.dtype)
-    return _scatter(image, *_footprint(tri, energy, k, jnp.asarray([w, h], tri.dtype)), k)
+    image = jnp.zeros((h + 2 * pad, w + 2 * pad), tri.dtype)
+    return _scatter(image, *_footprint(tri, energy, k, jnp.asarray([w, h], tri.dtype)), pad)
 
 
 def _subdivided(k, shape, s_max, tri, energy, s):
@@ -276,29 +304,32 @@ def _subdivided(k, shape, s_max, tri, energy, s):
 def _subdivision(tri, active, k, s_max):
     """Sub-triangles per edge for a chunk: 0 if it has no active triangle, 1 if all fit
     their footprints, else the s <= s_max that brings them to k - 1 px."""
-    size = jnp.max(jnp.max(tri, axis=1) - jnp.min(tri, axis=1), axis=-1)
+    size = _over(jnp.maximum, _over(jnp.maximum, tri) - _over(jnp.minimum, tri))
     s = jnp.clip(jnp.ceil(size / (k - 1)), 2, s_max).astype(jnp.int32)
     s = jnp.where(_fits(tri, k) | ~active, 1, s)
     return jnp.where(jnp.any(active), jnp.max(s), 0)
 
 
 def _triangles(pix, weights, valid, area, shape):
-    """The chunk's triangles (T, 3, 2), energies (T,) and active flags (T,) from rays
-    (R + 1, M, ...) and cell areas (R, M - 1); cells split along the (0,0)-(1,1) diagonal."""
+    """The chunk's triangles (3, 2, T), energies (T,) and active flags (T,) from rays
+    (pix (2, R + 1, M), weights and valid (R + 1, M)) and cell areas (R, M - 1); cells
+    split along the (0,0)-(1,1) diagonal."""
     h, w = shape
     corners = [(slice(None, -1), slice(None, -1)), (slice(None, -1), slice(1, None))]
     corners += [(slice(1, None), slice(1, None)), (slice(1, None), slice(None, -1))]
-    p, wt, ok = ([a[c] for c in corners] for a in (pix, weights, valid))
+    p = [pix[(slice(None), *c)] for c in corners]  # (2, R, M - 1) each
+    wt, ok = ([a[c] for c in corners] for a in (weights, valid))
     tris = [(0, 1, 2), (0, 2, 3)]
-    tri = jnp.stack([jnp.stack([p[i] for i in t], -2) for t in tris])  # (2, R, M-1, 3, 2)
+    tri = jnp.stack([jnp.stack([p[t[i]] for t in tris], 1) for i in range(3)])
     energy = jnp.stack([area / 2 * (wt[a] + wt[b] + wt[c]) / 3 for a, b, c in tris])
-    good = jnp.stack([ok[a] & ok[b] & ok[c] for a, b, c in tris])
-    lo, hi = jnp.min(tri, axis=-2), jnp.max(tri, axis=-2)
-    on_sensor = jnp.all((hi >= 0) & (lo <= jnp.asarray([w, h], pix.dtype)), axis=-1)
+    good = jnp.stack([ok[a] & ok[b] & ok[c] for a, b, c in tris])  # (2, R, M - 1)
+    lo, hi = _over(jnp.minimum, tri), _over(jnp.maximum, tri)  # (2 coordinates, 2, R, M - 1)
+    size = jnp.asarray([w, h], pix.dtype)[:, None, None, None]
+    on_sensor = _over(jnp.logical_and, (hi >= 0) & (lo <= size))
     active = good & on_sensor
-    tri = jnp.where(active[..., None, None], tri, 0)  # nothing of a dead ray is used
+    tri = jnp.where(active, tri, 0)  # nothing of a dead ray is used
     energy = jnp.where(active, energy, 0)
-    return tri.reshape(-1, 3, 2), energy.reshape(-1), active.reshape(-1)
+    return tri.reshape(3, 2, -1), energy.reshape(-1), active.reshape(-1)
 
 
 def rasterize(
@@ -354,16 +385,21 @@ def _chunk_image(grid, i, rows, shape, k, s_max):
     """Padded image of cell rows [i rows, (i + 1) rows) of the grid."""
     pix, weights, valid, area = grid
     cut = lambda a, size: jax.lax.dynamic_slice_in_dim(a, i * rows, size)  # noqa: E731
-    rays = (cut(pix, rows + 1), cut(weights, rows + 1), cut(valid, rows + 1))
+    rays = (jnp.moveaxis(cut(pix, rows + 1), -1, 0), cut(weights, rows + 1), cut(valid, rows + 1))
     tri, energy, active = _triangles(*rays, cut(area, rows), shape)
     s = _subdivision(tri, active, k, s_max)
+    # a chunk of triangles that all fit 2 x 2 footprints (up to 1 px) is drawn on those:
+    # the same exact coverage on 4 pixels instead of k^2 (the others are zero)
+    small = jnp.all(_fits(tri, _SMALL) | ~active) if k > _SMALL else False
     # each branch keeps only its inputs for the backward pass (recomputed there)
     branches = [
         lambda t, e, s: jnp.zeros((shape[0] + 2 * k, shape[1] + 2 * k), t.dtype),
-        jax.checkpoint(lambda t, e, s: _direct(k, shape, t, e)),
+        jax.checkpoint(lambda t, e, s: _direct(_SMALL, k, shape, t, e)),
+        jax.checkpoint(lambda t, e, s: _direct(k, k, shape, t, e)),
         jax.checkpoint(lambda t, e, s: _subdivided(k, shape, s_max, t, e, s)),
     ]
-    return jax.lax.switch(jnp.minimum(s, 2), branches, tri, energy, s)
+    which = jnp.where(s == 0, 0, jnp.where(s == 1, jnp.where(small, 1, 2), 3))
+    return jax.lax.switch(which, branches, tri, energy, s)
 
 
 @eqx.filter_jit
