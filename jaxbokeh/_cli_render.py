@@ -30,11 +30,14 @@ def add_render_parser(sub) -> None:
     )  # fmt: skip
     r.add_argument("--x64", action="store_true", help="render in float64 (default float32)")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    from jaxbokeh.cli import _add_compile_cache
+
+    _add_compile_cache(r)
     r.set_defaults(func=_cmd_render)
 
 
 def _cmd_render(args) -> int:
-    from jaxbokeh.cli import _in_range, _usage
+    from jaxbokeh.cli import _compile_cache, _in_range, _usage
 
     if args.rays is not None:
         total = f"{float(args.rays) ** 2:.3g} rays; the limit is {RAYS_MAX**2:.3g}"
@@ -43,6 +46,7 @@ def _cmd_render(args) -> int:
             return _usage("render", problems)
     import jax
 
+    _compile_cache(args.compile_cache)
     if args.x64:
         jax.config.update("jax_enable_x64", True)
     import jax.numpy as jnp

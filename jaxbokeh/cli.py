@@ -124,6 +124,7 @@ def _lens_summary(
     wavelength_nm: float,
     object_distance: float = math.inf,
     tune_pitch_um: float | None = None,
+    compile_cache: bool = False,
 ) -> dict:
     import numpy as np
 
@@ -136,6 +137,7 @@ def _lens_summary(
     if tune_pitch_um is not None and asph.any():
         import jax
 
+        _compile_cache(compile_cache)
         if x64:
             jax.config.update("jax_enable_x64", True)
         import jax.numpy as jnp
@@ -178,7 +180,7 @@ def _lens_summary(
         "wavelength_nm": wavelength_nm,
         **{k: _finite(px[k]) for k in first_order},
         "proxy_bracket_width_mm": {str(i): w for i, w in width.items()},
-        "tuning": None if lens is None else _tuning(lens, tune_pitch_um),
+        "tuning": None if lens is None else _tuning(path, lens, tune_pitch_um),
         "glass_source": pres.glass_source,
         "media": media,
         "load_notes": list(pres.notes),
@@ -186,10 +188,8 @@ def _lens_summary(
     }
 
 
-def _tuning(lens, pitch_um):
-    from jaxbokeh.trace import tune_lens
-
-    return tune_lens(lens, pixel_pitch_mm=pitch_um * 1e-3)[1].as_dict()
+def _tuning(lens_path, lens, pitch_um):
+    return _tuned_lens(lens_path, lens, pitch_um)[1].as_dict()
 
 
 def _cmd_info(args) -> int:
@@ -199,7 +199,8 @@ def _cmd_info(args) -> int:
     if problems:
         return _usage("info", problems)
     pitch = args.pixel_pitch_um if args.tune else None
-    s = _lens_summary(args.lens, args.x64, args.wavelength_nm, args.object_distance, pitch)
+    s = _lens_summary(args.lens, args.x64, args.wavelength_nm, args.object_distance, pitch,
+                      args.compile_cache)  # fmt: skip
     if args.json:
         from jaxbokeh.io import strict_json
 
@@ -287,16 +288,61 @@ def _print_first_order(s: dict) -> None:
     )
 
 
-def _tune_line(report, seconds: float) -> str:
+def _tune_line(report, how: str) -> str:
     parts = [
         f"s{c.surface}: {'conic' if c.as_conic else c.iterations} "
         f"(tol {c.tolerance:.1e}, err {c.max_error:.1e}{', floor' if c.floor_limited else ''})"
         for c in report.surfaces
     ]
     return (
-        f"tuned for {report.image_tolerance:.1e} mm at the image in {seconds:.1f} s: "
+        f"tuned for {report.image_tolerance:.1e} mm at the image {how}: "
         f"false-position iterations per asphere {'; '.join(parts)}"
     )
+
+
+def _compile_cache(enabled: bool) -> None:
+    """The opt-in persistent XLA compilation cache (--compile-cache, or the environment
+    variable JAXBOKEH_COMPILE_CACHE=1) in `<cache dir>/xla`: a later run of the same
+    command reuses the compiled programs. Call before the first compilation."""
+    import os
+
+    if not enabled and os.environ.get("JAXBOKEH_COMPILE_CACHE", "0") in ("", "0"):
+        return
+    import jax
+
+    from jaxbokeh.io import cache_dir
+
+    jax.config.update("jax_compilation_cache_dir", str(cache_dir() / "xla"))
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)  # small ones too
+    jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+
+
+def _tuned_lens(lens_path, lens, pixel_pitch_um: float, use_cache: bool = True):
+    """(`tune_lens` of the lens for 1/1000 of the pixel pitch, the report, how it was
+    found); the choice is cached per lens file, pitch, dtype and versions (`jaxbokeh.io.
+    cache_key`): a later run reads it back instead of tuning again (tuning compiles and
+    traces a few thousand rays: 10-40 s on 2 cores)."""
+    import jax
+
+    from jaxbokeh.io import cache_key, load_cached, save_cached
+    from jaxbokeh.trace import TuneReport, apply_tuning, tune_lens
+
+    pitch_mm = pixel_pitch_um * 1e-3
+    key = cache_key("tune", [lens_path], pixel_pitch_mm=pitch_mm, dtype=str(lens.dtype),
+                    x64=bool(jax.config.jax_enable_x64))  # fmt: skip
+    cached = load_cached("tune", key) if use_cache else None
+    if cached is not None:
+        try:
+            report = TuneReport.from_dict(cached)
+            return apply_tuning(lens, report), report, "(from the tuning cache)"
+        except (KeyError, TypeError, ValueError):
+            pass  # a corrupt or stale entry: tuned again and rewritten
+    t0 = time.perf_counter()
+    tuned, report = tune_lens(lens, pixel_pitch_mm=pitch_mm)
+    how = f"in {time.perf_counter() - t0:.1f} s"
+    if use_cache:
+        save_cached("tune", key, report.as_dict())
+    return tuned, report, how
 
 
 def _trace_problems(args) -> list[str]:
@@ -329,6 +375,7 @@ def _cmd_trace(args) -> int:
     use_cpu_cores()  # one host device per core (no effect once JAX has started)
     import jax
 
+    _compile_cache(args.compile_cache)
     if args.x64:
         jax.config.update("jax_enable_x64", True)
     import jax.numpy as jnp
@@ -368,11 +415,8 @@ def _cmd_trace(args) -> int:
         solver = make_solver(*pres.solver)
         print(f"solver from the lens file: {pres.solver[0]}, {pres.solver[1]} iterations")
     elif not args.no_tune and bool(np.any(np.asarray(lens.aspheric))):
-        from jaxbokeh.trace import tune_lens
-
-        t_tune = time.perf_counter()
-        lens, report = tune_lens(lens, pixel_pitch_mm=args.pixel_pitch_um * 1e-3)
-        print(_tune_line(report, time.perf_counter() - t_tune))
+        lens, report, how = _tuned_lens(args.lens, lens, args.pixel_pitch_um, not args.no_cache)
+        print(_tune_line(report, how))
     t0 = time.perf_counter()
     res = trace(lens, rays, solver)
     res.positions.block_until_ready()
@@ -441,6 +485,7 @@ def _cmd_draw(args) -> int:
     out = check_output_file(args.out, "-o")  # before any work
     import jax
 
+    _compile_cache(args.compile_cache)
     if args.x64:
         jax.config.update("jax_enable_x64", True)
     import jax.numpy as jnp
@@ -510,6 +555,14 @@ def _cmd_convert(args) -> int:
     return 0
 
 
+def _add_compile_cache(parser) -> None:
+    parser.add_argument(
+        "--compile-cache", action="store_true",
+        help="keep XLA's compiled programs in <cache dir>/xla for later runs (also: "
+        "JAXBOKEH_COMPILE_CACHE=1)",
+    )  # fmt: skip
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="jaxbokeh", description=__doc__.split("\n")[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -541,6 +594,7 @@ def _parser() -> argparse.ArgumentParser:
     info.add_argument(
         "--pixel-pitch-um", type=float, default=4.0, help="sensor pixel pitch, > 0 (default 4.0)"
     )
+    _add_compile_cache(info)
     info.set_defaults(func=_cmd_info)
     tr = sub.add_parser("trace", help="trace rays to the image plane and save them (.npz)")
     tr.add_argument("lens", help="lens file: YAML or Zemax .zmx")
@@ -593,6 +647,13 @@ def _parser() -> argparse.ArgumentParser:
     tr.add_argument(
         "--no-tune", action="store_true", help="use the default iteration counts (2 / 4)"
     )
+    tr.add_argument(
+        "--no-cache", action="store_true",
+        help="tune again instead of reading the counts chosen before from the tuning cache "
+        "($JAXBOKEH_CACHE_DIR, else $XDG_CACHE_HOME/jaxbokeh or ~/.cache/jaxbokeh; safe to "
+        "delete)",
+    )  # fmt: skip
+    _add_compile_cache(tr)
     tr.set_defaults(func=_cmd_trace)
     dr = sub.add_parser("draw", help="lens cross-section with meridional ray fans (.png)")
     dr.add_argument("lens", help="lens file: YAML or Zemax .zmx")
@@ -621,6 +682,7 @@ def _parser() -> argparse.ArgumentParser:
         help=f"{DPI_RANGE[0]}..{DPI_RANGE[1]}, and at most {FIGURE_PIXELS_MAX // 10**6} "
         "megapixels in all (default 130)",
     )  # fmt: skip
+    _add_compile_cache(dr)
     dr.set_defaults(func=_cmd_draw)
     cv = sub.add_parser("convert", help="write a lens (.zmx or .yaml) as our YAML data sheet")
     cv.add_argument("lens", help="input lens: Zemax .zmx (UTF-16 or UTF-8) or YAML")

@@ -672,3 +672,81 @@ def test_solver_names_are_the_solvers():
     from jaxbokeh.solvers import SOLVERS
 
     assert SOLVER_NAMES == tuple(sorted(SOLVERS))
+
+
+# ----------------------------------------------------------------------------------------
+# the tuning cache (issue 15): keyed by the lens file's bytes, read back exactly
+
+
+@pytest.fixture(autouse=True)
+def _cache_in_tmp(tmp_path, monkeypatch):
+    monkeypatch.setenv("JAXBOKEH_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.delenv("JAXBOKEH_COMPILE_CACHE", raising=False)
+
+
+def test_cache_dir_precedence(tmp_path, monkeypatch):
+    from jaxbokeh.io import cache_dir
+
+    assert cache_dir() == tmp_path / "cache"
+    monkeypatch.delenv("JAXBOKEH_CACHE_DIR")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert cache_dir() == tmp_path / "xdg" / "jaxbokeh"
+    monkeypatch.delenv("XDG_CACHE_HOME")
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    assert cache_dir() == tmp_path / "home" / ".cache" / "jaxbokeh"
+
+
+def test_cache_round_trip_and_corrupt_entries(tmp_path):
+    from jaxbokeh.io import cache_dir, cache_key, load_cached, save_cached
+
+    lens = tmp_path / "l.yaml"
+    lens.write_text(ASPHERIC.read_text())
+    key = cache_key("tune", [lens], pixel_pitch_mm=0.004, dtype="float32")
+    assert key != cache_key("tune", [lens], pixel_pitch_mm=0.002, dtype="float32")
+    assert key != cache_key("tune", [lens], pixel_pitch_mm=0.004, dtype="float64")
+    assert load_cached("tune", key) is None
+    path = save_cached("tune", key, {"a": [1.5, 2]})
+    assert path.parent.parent == cache_dir() and load_cached("tune", key) == {"a": [1.5, 2]}
+    lens.write_text(ASPHERIC.read_text() + "\n# edited\n")  # another file: another key
+    assert cache_key("tune", [lens], pixel_pitch_mm=0.004, dtype="float32") != key
+    for text in ("{not json", '{"key": "other", "value": {}}', "[1, 2]", "\udcff"):
+        path.write_text(text, errors="surrogateescape")
+        assert load_cached("tune", key) is None, text
+    assert save_cached("tune", key, {"b": 1}) == path and load_cached("tune", key) == {"b": 1}
+
+
+def _report(dtype="float64"):
+    from jaxbokeh.trace import SurfaceChoice, TuneReport
+
+    errors = (1e-5, 2e-7, 3e-9, 1e-12, 1e-13, 1e-13, 1e-13, 1e-13)
+    choice = SurfaceChoice(3, 2.0, 2e-6, 0.05, False, 2, 2e-7, False, 40, errors, (True,) * 8)
+    return TuneReport(4e-6, dtype, (choice,))
+
+
+def test_tune_report_round_trips_through_json():
+    from jaxbokeh.trace import TuneReport
+
+    report = _report()
+    back = TuneReport.from_dict(json.loads(json.dumps(report.as_dict())))
+    assert back == report
+    bad = report.as_dict()
+    bad["surfaces"][0]["iterations"] = "2"
+    with pytest.raises(TypeError):
+        TuneReport.from_dict(bad)
+    del bad["surfaces"][0]["iterations"]
+    with pytest.raises(ValueError):
+        TuneReport.from_dict(bad)
+
+
+def test_apply_tuning_sets_counts_and_checks_the_lens():
+    from jaxbokeh.trace import apply_tuning
+
+    lens = jaxbokeh.load_lens(ASPHERIC, jnp.float64)
+    assert [int(i) for i in np.nonzero(np.asarray(lens.aspheric))[0]] == [3]
+    tuned = apply_tuning(lens, _report())
+    assert tuned.tuned and int(tuned.iterations[3]) == 2 and int(tuned.iterations.sum()) == 2
+    assert float(tuned.tolerance[3]) == 2e-6  # above the floor 1e-13
+    with pytest.raises(ValueError, match="tuned for float32"):
+        apply_tuning(lens, _report("float32"))
+    with pytest.raises(ValueError, match="aspheres"):
+        apply_tuning(jaxbokeh.load_lens(SPHERICAL, jnp.float64), _report())

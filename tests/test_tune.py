@@ -16,6 +16,11 @@ LENS = "nikon_z14-30_f4_JP2019008031_ex1.yaml"  # the steepest shipped aspheres
 pytestmark = pytest.mark.slow  # each tuning traces ~2000 rays several times (5-20 s)
 
 
+@pytest.fixture(autouse=True)
+def _cache_in_tmp(tmp_path, monkeypatch):
+    monkeypatch.setenv("JAXBOKEH_CACHE_DIR", str(tmp_path / "cache"))
+
+
 @pytest.fixture(scope="module")
 def nikon64(lens_dir):
     lens = jb.load_lens(lens_dir / LENS, jnp.float64)
@@ -112,3 +117,38 @@ def test_cli_trace_tunes_by_default_and_info_reports_it(lens_dir, tmp_path, caps
     (c,) = t["surfaces"]
     assert c["surface"] == 3 and c["iterations"] >= 1 and c["max_error"] <= c["tolerance"]
     assert main(["info", str(lens), "--tune", "--pixel-pitch-um", "0"]) == 2
+
+
+def test_cli_reads_the_tuning_back_from_its_cache(lens_dir, tmp_path, capsys):
+    """The second trace reads the counts the first one chose (the same lens bits, the same
+    rays written); a corrupt entry is ignored, tuned again and rewritten."""
+    from jaxbokeh.io import cache_dir
+
+    lens = lens_dir / "us8427765_ex1_compact_f2.1.yaml"
+    outs = [tmp_path / f"t{i}.npz" for i in range(3)]
+    lines = []
+    for out in outs[:2]:
+        assert main(["trace", str(lens), "--grid", "8", "--out", str(out)]) == 0
+        lines.append(capsys.readouterr().out.splitlines()[0])
+    assert " in " in lines[0].split(":")[0] and "(from the tuning cache)" in lines[1]
+    assert lines[0].split(": ", 1)[1] == lines[1].split(": ", 1)[1]  # the same choices
+    (entry,) = (cache_dir() / "tune").iterdir()
+    entry.write_text('{"key": "', encoding="utf-8")
+    assert main(["trace", str(lens), "--grid", "8", "--out", str(outs[2])]) == 0
+    assert "(from the tuning cache)" not in capsys.readouterr().out
+    assert json.loads(entry.read_text())["value"]["surfaces"][0]["surface"] == 3
+    a, b, c = (np.load(o) for o in outs)
+    for key in a.files:
+        np.testing.assert_array_equal(a[key], b[key])
+        np.testing.assert_array_equal(a[key], c[key])
+
+
+def test_apply_tuning_rebuilds_the_tuned_lens(lens_dir):
+    import equinox as eqx
+
+    lens = jb.load_lens(lens_dir / "us8427765_ex1_compact_f2.1.yaml", jnp.float32)
+    tuned, report = jb.tune_lens(lens)
+    from jaxbokeh.trace import TuneReport, apply_tuning
+
+    again = apply_tuning(lens, TuneReport.from_dict(json.loads(json.dumps(report.as_dict()))))
+    assert again.tuned and bool(eqx.tree_equal(again, tuned))

@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING
 from jaxbokeh._lazy import attach
 
 if TYPE_CHECKING:
+    from jaxbokeh.io._cache import cache_dir, cache_key, load_cached, save_cached
     from jaxbokeh.io._errors import InputError, OutputError, show_value
     from jaxbokeh.io._glass_catalog import (
         VENDORS,
@@ -96,6 +97,10 @@ if TYPE_CHECKING:
 __getattr__, __dir__ = attach(__name__, __file__)
 
 __all__ = [
+    "cache_dir",
+    "cache_key",
+    "load_cached",
+    "save_cached",
     "InputError",
     "OutputError",
     "show_value",

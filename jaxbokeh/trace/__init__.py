@@ -18,7 +18,7 @@ from jaxbokeh.trace._intersect import asphere_hit, quadric_hit
 from jaxbokeh.trace._rays import Rays, TraceResult
 from jaxbokeh.trace._sources import collimated_grid
 from jaxbokeh.trace._trace import DEFAULT_SOLVER, MAX_TUNED_ITERATIONS, trace
-from jaxbokeh.trace._tune import SurfaceChoice, TuneReport, tune_lens
+from jaxbokeh.trace._tune import SurfaceChoice, TuneReport, apply_tuning, tune_lens
 
 __all__ = [
     "BestFocus",
@@ -28,6 +28,7 @@ __all__ = [
     "TuneReport",
     "Rays",
     "TraceResult",
+    "apply_tuning",
     "asphere_hit",
     "best_focus",
     "collimated_grid",

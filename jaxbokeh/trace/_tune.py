@@ -37,7 +37,7 @@ from jaxbokeh.trace._intersect import asphere_hit
 from jaxbokeh.trace._rays import Rays
 from jaxbokeh.trace._trace import MAX_TUNED_ITERATIONS, trace
 
-__all__ = ["SurfaceChoice", "TuneReport", "tune_lens"]
+__all__ = ["SurfaceChoice", "TuneReport", "apply_tuning", "tune_lens"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -71,6 +71,69 @@ class TuneReport:
             "dtype": self.dtype,
             "surfaces": [dataclasses.asdict(s) for s in self.surfaces],
         }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> TuneReport:
+        """The report of `as_dict` (e.g. read back from JSON); a malformed mapping raises
+        KeyError, TypeError or ValueError."""
+        fields = [f.name for f in dataclasses.fields(SurfaceChoice)]
+        surfaces = []
+        for c in data["surfaces"]:
+            if set(c) != set(fields):
+                raise ValueError(f"surface choice keys {sorted(c)}, expected {sorted(fields)}")
+            kw = {f: c[f] for f in fields}
+            kw["errors"] = tuple(float(e) for e in kw["errors"])
+            kw["converged"] = tuple(bool(e) for e in kw["converged"])
+            for f in ("surface", "iterations", "rays"):
+                if not isinstance(kw[f], int) or isinstance(kw[f], bool):
+                    raise TypeError(f"{f}: expected an integer, got {kw[f]!r}")
+            for f in ("sensitivity", "tolerance", "departure", "max_error"):
+                kw[f] = float(kw[f])
+            for f in ("as_conic", "floor_limited"):
+                if not isinstance(kw[f], bool):
+                    raise TypeError(f"{f}: expected a bool, got {kw[f]!r}")
+            surfaces.append(SurfaceChoice(**kw))
+        if not isinstance(data["dtype"], str):
+            raise TypeError(f"dtype: expected a string, got {data['dtype']!r}")
+        return cls(float(data["image_tolerance_mm"]), data["dtype"], tuple(surfaces))
+
+
+def _converged_tolerance(c: SurfaceChoice) -> float:
+    """The convergence test of a tuned surface: its tolerance, or just above the dtype's
+    floor (the smallest measured error) where that lies higher."""
+    return max(c.tolerance, min(c.errors) * (1 + 1e-6))
+
+
+def apply_tuning(lens: LensSystem, report: TuneReport) -> LensSystem:
+    """`lens` with the choices of `report` (as `tune_lens` returns them, e.g. read back from
+    a cache): per-surface iteration counts and convergence tolerances, aspheres within
+    tolerance of their conic traced as the conic. The report must be for this lens's dtype
+    and name each of its aspheres once (else ValueError)."""
+    dtype = lens.dtype
+    asph = np.asarray(lens.aspheric)
+    if report.dtype != jnp.dtype(dtype).name:
+        raise ValueError(f"tuned for {report.dtype}, the lens is {jnp.dtype(dtype).name}")
+    named = sorted(c.surface for c in report.surfaces)
+    if named != [int(i) for i in np.nonzero(asph)[0]]:
+        raise ValueError(f"tuned surfaces {named}, the lens's aspheres {np.nonzero(asph)[0]}")
+    iterations = np.zeros(lens.num_surfaces, np.int32)
+    tolerances = np.zeros(lens.num_surfaces)
+    as_conic = np.zeros(lens.num_surfaces, bool)
+    for c in report.surfaces:
+        if c.as_conic:
+            as_conic[c.surface] = True
+        elif not 1 <= c.iterations <= MAX_TUNED_ITERATIONS or not c.errors:
+            raise ValueError(f"surfaces[{c.surface}]: {c.iterations} iterations")
+        else:
+            iterations[c.surface] = c.iterations
+            tolerances[c.surface] = _converged_tolerance(c)
+    tuned = eqx.tree_at(
+        lambda l: (l.iterations, l.aspheric, l.tolerance),
+        lens,
+        (jnp.asarray(iterations, jnp.int32), jnp.asarray(asph & ~as_conic),
+         jnp.asarray(tolerances, dtype)),
+    )  # fmt: skip
+    return dataclasses.replace(tuned, tuned=True)  # a static field: a new Module
 
 
 def _sample_rays(lens: LensSystem, fields, grid: int, wavelength_nm: float, aim_dtype) -> Rays:
@@ -185,9 +248,6 @@ def tune_lens(
     )
     sens_all = _sensitivities(lens, run, base, asph, valid)
     choices = []
-    iterations = np.zeros(lens.num_surfaces, np.int32)
-    tolerances = np.zeros(lens.num_surfaces)
-    as_conic = np.zeros(lens.num_surfaces, bool)
     for i in asph:
         c, k = c_all[i], k_all[i]
         powers = powers_from_arrays(even_all[i], odd_all[i])
@@ -204,7 +264,6 @@ def tune_lens(
         if departure < tol_i or not len(d):
             choices.append(SurfaceChoice(int(i), sens, tol_i, departure, True, 0, departure,
                                          False, len(d)))  # fmt: skip
-            as_conic[i] = True
             continue
         o_j, d_j = (tuple(jnp.asarray(a[:, m], dtype) for m in range(3)) for a in (start, d))
         t_all, _, code_all = all_counts(o_j, d_j, lens.surface(i), jnp.asarray(tol_i, dtype))
@@ -222,17 +281,8 @@ def tune_lens(
         # convergence test (else those rays would come back NOT_CONVERGED)
         fits = [kk for kk in sorted(errors) if errors[kk] <= target and all_ok[kk]]
         kk = fits[0] if fits else MAX_TUNED_ITERATIONS
-        iterations[i] = kk
-        tolerances[i] = target
         choices.append(SurfaceChoice(int(i), sens, tol_i, departure, False, kk, errors[kk],
                                      floor > tol_i, len(d), tuple(errors[j] for j in counts),
                                      tuple(all_ok[j] for j in counts)))  # fmt: skip
-    new_asph = np.asarray(lens.aspheric) & ~as_conic
-    tuned = eqx.tree_at(
-        lambda l: (l.iterations, l.aspheric, l.tolerance),
-        lens,
-        (jnp.asarray(iterations, jnp.int32), jnp.asarray(new_asph),
-         jnp.asarray(tolerances, dtype)),
-    )  # fmt: skip
-    tuned = dataclasses.replace(tuned, tuned=True)  # a static field: a new Module
-    return tuned, TuneReport(tol_img, jnp.dtype(dtype).name, tuple(choices))
+    report = TuneReport(tol_img, jnp.dtype(dtype).name, tuple(choices))
+    return apply_tuning(lens, report), report
