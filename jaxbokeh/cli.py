@@ -104,10 +104,17 @@ def _object_distance(value) -> list[str]:
                     "--object-distance must be > 0 mm (finite, or inf)", value)  # fmt: skip
 
 
-def _check_indices(lens_path, lens, wavelength_nm) -> None:
-    why = wavelength_problem(wavelength_nm, lens)
+def _check_indices(lens_path, pres, wavelength_nm) -> None:
+    """The indices of the prescription at the wavelength, finite and >= 1 (NumPy float64:
+    no XLA program to compile for the check)."""
+    from jaxbokeh.io import index_problem
+    from jaxbokeh.lens import indices64
+
+    why = index_problem(wavelength_nm, indices64(pres, wavelength_nm))
     if why:
-        raise InputError(f"{lens_path}: --wavelength-nm: {why}")
+        raise InputError(
+            f"{lens_path}: --wavelength-nm: {why} (outside its glass formula's range)"
+        )
 
 
 def _first_order64(pres, wavelength_nm: float, object_distance: float = math.inf):
@@ -390,8 +397,8 @@ def _cmd_trace(args) -> int:
     pres = load_prescription(args.lens)
     if args.rays is not None:
         o, d = load_rays(args.rays, max_rays=MAX_RAYS)
+    _check_indices(args.lens, pres, args.wavelength_nm)
     lens = lens_from_prescription(pres, dtype)
-    _check_indices(args.lens, lens, args.wavelength_nm)
     image_z = sum(sp.thickness for sp in pres.surfaces)  # float64 (the data sheet's values)
     if args.focus:
         px, _ = _first_order64(pres, args.wavelength_nm)

@@ -84,6 +84,17 @@ def test_solver_pareto_smoke(tmp_path):
         assert (tmp_path / name).stat().st_size > 0
 
 
+def test_bench_cli_smoke(tmp_path):
+    _experiment("bench_cli", SMOKE / "bench_cli.yaml", tmp_path)
+    result = json.loads((tmp_path / "bench_cli.json").read_text())
+    rows = result["rows"]
+    assert [(r["command"], r["variant"]) for r in rows] == [("help", "cold"), ("info", "cold")]
+    for r in rows:
+        assert len(r["runs_s"]) == 1 and 0 < r["min_s"] <= r["median_s"] <= r["max_s"]
+    assert [r["goal_s"] for r in rows] == [0.5, 2.0]
+    assert "| info | cold |" in (tmp_path / "bench_cli.md").read_text()
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", SMOKED)
 def test_every_script_runs_its_smoke_config(name, tmp_path):

@@ -41,12 +41,9 @@ def _version(package: str) -> str | None:
 def cache_key(kind: str, files: list[str | pathlib.Path], **params) -> str:
     """A hex digest of `kind`, the bytes of `files`, `params` (JSON values) and the versions
     of jaxbokeh, jax, jaxlib and refractiveindex (its glass data feed the indices)."""
-    from jaxbokeh import __version__
-
     h = hashlib.sha256()
-    versions = {p: _version(p) for p in ("jax", "jaxlib", "refractiveindex")}
-    head = {"format": FORMAT, "kind": kind, "jaxbokeh": __version__, **versions,
-            "params": params}  # fmt: skip
+    versions = {p: _version(p) for p in ("jaxbokeh", "jax", "jaxlib", "refractiveindex")}
+    head = {"format": FORMAT, "kind": kind, **versions, "params": params}
     h.update(json.dumps(head, sort_keys=True).encode())
     for f in files:
         data = pathlib.Path(f).read_bytes()
