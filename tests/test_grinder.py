@@ -312,3 +312,41 @@ def test_for_surface_gives_an_independent_pattern():
     h0, h1 = height(p, x, y, R), height(p.for_surface(1), x, y, R)
     assert float(jnp.max(jnp.abs(h0 - h1))) > 0.1 * float(jnp.max(jnp.abs(h0)))
     np.testing.assert_array_equal(height(p.for_surface(1), x, y, R), h1)
+
+
+@pytest.mark.slow  # many small eager compiles: 1-3 minutes on the loaded 2-core machine
+def test_field_normal_map_looks_up_the_texture_and_differentiates_the_field():
+    """`sparse_normal_map`: the lookups of `normal_map` bit for bit; derivatives (reverse
+    and forward, with respect to the field's leaves, the radius and the hit point) those
+    of differentiating through the whole texture, to float32 rounding (both evaluate the
+    field at the same nodes)."""
+    from jaxbokeh.grinder import FieldNormalMap, sparse_normal_map
+
+    p = _small()
+    x = jnp.linspace(-2.9, 2.9, 41)
+    y = 0.7 * jnp.sin(3 * x) + 0.3
+    w = jnp.cos(jnp.arange(3 * x.size)).reshape(3, -1)
+
+    def loss(build):
+        return lambda p, r, x, y: jnp.sum(jnp.stack(build(p, r, N).perturb(x, y)) * w)
+
+    sparse = sparse_normal_map(p, R, N)
+    assert isinstance(sparse, FieldNormalMap)
+    assert isinstance(grinder_surface(p, R, N, sparse_gradient=True), FieldNormalMap)
+    plain = normal_map(p, R, N)
+    assert np.array_equal(np.stack(sparse.perturb(x, y)), np.stack(plain.perturb(x, y)))
+    ga = eqx.filter_grad(loss(sparse_normal_map))(p, R, x, y)
+    gb = eqx.filter_grad(loss(normal_map))(p, R, x, y)
+    for name in ("ring_amplitude", "ring_width", "jitter_amplitude", "noise_level", "dust_size",
+                 "ring_profile", "jitter_spectrum"):  # fmt: skip
+        a, b = np.asarray(getattr(ga, name)), np.asarray(getattr(gb, name))
+        assert np.all(np.isfinite(a)) and np.any(a != 0), name
+        np.testing.assert_allclose(a, b, rtol=2e-4, atol=1e-6 * np.max(np.abs(b)), err_msg=name)
+    rest = jax.grad(loss(sparse_normal_map), argnums=(1, 2, 3))(p, jnp.float32(R), x, y)
+    ref = jax.grad(loss(normal_map), argnums=(1, 2, 3))(p, jnp.float32(R), x, y)
+    for a, b in zip(rest, ref, strict=True):
+        np.testing.assert_allclose(a, b, rtol=2e-4, atol=1e-5 * np.max(np.abs(b)))
+    t = jax.tree.map(lambda a: jnp.ones_like(a) if eqx.is_inexact_array(a) else None, p)
+    _, ja = eqx.filter_jvp(lambda p: loss(sparse_normal_map)(p, R, x, y), (p,), (t,))
+    _, jb_ = eqx.filter_jvp(lambda p: loss(normal_map)(p, R, x, y), (p,), (t,))
+    np.testing.assert_allclose(ja, jb_, rtol=2e-4)

@@ -221,3 +221,41 @@ def test_render_scene_under_jit_and_grad_in_float32(tmp_path):
     g = jax.grad(loss)({"grinder.ring_amplitude": jnp.float32(30.0), "focus.defocus_mm":
                         jnp.float32(0.1)})  # fmt: skip
     assert all(np.isfinite(float(v)) and float(v) != 0 for v in g.values()), g
+
+
+# the scene of GRAD_CONFIG with normal maps (the render configs' grinder) instead of the
+# analytic slopes: the gradient through a texture lookup
+TEXTURE_CONFIG = GRAD_CONFIG.replace("resolution: null", "resolution: 48")
+TEXTURE_PATHS = [("grinder.ring_amplitude", 4e-4, 1e-3), ("frft.alpha", 5e-7, 1e-3)]
+
+
+@pytest.mark.slow  # three float64 compiles (render, sparse and dense gradients)
+def test_texture_grinder_gradient_matches_differences_and_the_dense_maps(tmp_path):
+    """`Grinder.sparse_gradient` (the default: the maps' derivative from the field at the
+    nodes each hit reads) renders the same image bit for bit as differentiating through
+    the whole maps, with the same gradient to rounding; both match central differences."""
+    import dataclasses
+
+    import equinox as eqx
+
+    scene = jb.load_scene(_write(tmp_path, TEXTURE_CONFIG), dtype=jnp.float64)
+    assert scene.grinder.sparse_gradient and scene.grinder.resolution == 48
+    dense = eqx.tree_at(lambda s: s.grinder, scene,
+                        dataclasses.replace(scene.grinder, sparse_gradient=False))  # fmt: skip
+    weights = _weights(scene.sensor.shape)
+    chosen = {p: scene.parameters()[p] for p, _, _ in TEXTURE_PATHS}
+
+    def loss(s):
+        return lambda v: jnp.sum(jb.render_scene(s.with_parameters(v))[0] * weights)
+
+    a, b = (np.asarray(jb.render_scene(s)[0]) for s in (scene, dense))
+    assert np.array_equal(a, b) and a.sum() > 0
+    sparse_g, dense_g = (jax.grad(loss(s))(chosen) for s in (scene, dense))
+    for path, h, tol in TEXTURE_PATHS:
+        g, ref = float(sparse_g[path]), float(dense_g[path])
+        assert np.isfinite(g) and g != 0, path
+        assert abs(g - ref) <= 1e-9 * abs(ref), (path, g, ref)
+        v = float(chosen[path])
+        up, down = (float(loss(scene)({path: v + s * h})) for s in (1, -1))
+        fd = (up - down) / (2 * h)
+        assert abs(g - fd) <= tol * abs(fd), (path, g, fd)

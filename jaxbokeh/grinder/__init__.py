@@ -21,6 +21,7 @@ from jaxbokeh.grinder._field import (
 from jaxbokeh.grinder._hook import AbstractGrinderSurface, AnalyticGrinder, perturb
 from jaxbokeh.grinder._params import PARAM_LIMITS, GrinderParams, ParamLimit
 from jaxbokeh.grinder._texture import (
+    FieldNormalMap,
     HeightMap,
     NormalMap,
     grid,
@@ -30,6 +31,7 @@ from jaxbokeh.grinder._texture import (
     normal_map,
     normal_rgb,
     slopes_from_heights,
+    sparse_normal_map,
     suggested_resolution,
 )
 
@@ -39,6 +41,7 @@ __all__ = [
     "AbstractGrinderSurface",
     "AbstractHeightField",
     "AnalyticGrinder",
+    "FieldNormalMap",
     "GrinderParams",
     "HeightMap",
     "NormalMap",
@@ -54,6 +57,7 @@ __all__ = [
     "normal_rgb",
     "perturb",
     "slopes_from_heights",
+    "sparse_normal_map",
     "suggested_resolution",
     "transmission",
 ]

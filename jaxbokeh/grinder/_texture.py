@@ -36,6 +36,7 @@ from jaxbokeh.grinder._field import (
 from jaxbokeh.grinder._hook import AbstractGrinderSurface, AnalyticGrinder
 
 __all__ = [
+    "FieldNormalMap",
     "HeightMap",
     "NormalMap",
     "grid",
@@ -45,6 +46,7 @@ __all__ = [
     "normal_map",
     "normal_rgb",
     "slopes_from_heights",
+    "sparse_normal_map",
     "suggested_resolution",
 ]
 
@@ -172,6 +174,106 @@ def lookup(
     return v[..., 0], v[..., 1], v[..., 2]
 
 
+def _corner_slopes(field, radius, n: int, x, y):
+    """`lookup` of the texture `normal_map(field, radius, n)` with the four nodes around
+    each point evaluated on the fly (`analytic_slope` at the same node coordinates as
+    `grid`): the same bilinear interpolation, computed from the field at 4 points per
+    lookup instead of n^2 nodes (what its derivative with respect to the field needs)."""
+    x, y, dtype = _coords(x, y)
+    r = jnp.asarray(radius).astype(dtype)
+    n1 = n - 1
+    fx = jnp.clip(_safe_div((x + r) * n1, 2 * r), 0, n1)
+    fy = jnp.clip(_safe_div((r - y) * n1, 2 * r), 0, n1)
+    j = jnp.clip(jnp.floor(fx), 0, n - 2).astype(jnp.int32)
+    i = jnp.clip(jnp.floor(fy), 0, n - 2).astype(jnp.int32)
+    tx, ty = fx - j.astype(dtype), fy - i.astype(dtype)
+    s = jnp.linspace(-1, 1, n, dtype=dtype)  # the nodes of `grid`: x = r s_j, y = -r s_i
+    cx = r * jnp.stack([s[j], s[j + 1], s[j], s[j + 1]], axis=-1)
+    cy = -r * jnp.stack([s[i], s[i], s[i + 1], s[i + 1]], axis=-1)
+    v = jnp.stack(analytic_slope(field, cx, cy, r), axis=-1)  # (..., 4 corners, 3)
+    tx, ty = tx[..., None], ty[..., None]
+    top = v[..., 0, :] * (1 - tx) + v[..., 1, :] * tx
+    bottom = v[..., 2, :] * (1 - tx) + v[..., 3, :] * tx
+    out = top * (1 - ty) + bottom * ty
+    return out[..., 0], out[..., 1], out[..., 2]
+
+
+def _is_none(v) -> bool:
+    return v is None
+
+
+def _tangent(primal, tangent):
+    """An explicit tangent for a float leaf (zeros where none was given), None elsewhere."""
+    if not eqx.is_inexact_array(primal):
+        return None
+    return jnp.zeros_like(primal) if tangent is None else tangent
+
+
+@eqx.filter_custom_jvp
+def _field_lookup(nmap, x, y):
+    return lookup(NormalMap(data=nmap.data, radius=nmap.radius), x, y)
+
+
+@_field_lookup.def_jvp
+def _field_lookup_jvp(primals, tangents):
+    nmap, x, y = primals
+    tmap, tx, ty = tangents
+    out = _field_lookup(nmap, x, y)
+    tdata, trad, tfield = (None, None, None) if tmap is None else (
+        tmap.data, tmap.radius, tmap.field)  # fmt: skip
+    # along the hit point (and the texture's data): the texture's own bilinear derivative
+    _, t_out = eqx.filter_jvp(
+        lambda d, x, y: lookup(NormalMap(data=d, radius=nmap.radius), x, y), (nmap.data, x, y),
+        (tdata, tx, ty),
+    )  # fmt: skip
+    # along the field and the radius: the field at the four nodes around each point
+    t_out = tuple(jnp.zeros_like(o) if t is None else t for o, t in zip(out, t_out, strict=True))
+    given = [t for t in jax.tree.leaves(tfield) if t is not None] + [trad]
+    if all(t is None for t in given):
+        return out, t_out
+    if tfield is None:
+        tfield = jax.tree.map(lambda _: None, nmap.field)
+    tfield = jax.tree.map(_tangent, nmap.field, tfield, is_leaf=_is_none)
+    trad = jnp.zeros_like(nmap.radius) if trad is None else trad
+    n = nmap.data.shape[0]
+    _, t_field = eqx.filter_jvp(
+        lambda f, r: _corner_slopes(f, r, n, x, y), (nmap.field, nmap.radius), (tfield, trad)
+    )  # fmt: skip
+    return out, tuple(a + b for a, b in zip(t_out, t_field, strict=True))
+
+
+class FieldNormalMap(AbstractGrinderSurface):
+    """A `NormalMap` that keeps the field it was sampled from (`sparse_normal_map`).
+
+    Its lookups are the texture's (`lookup`: the same values, bit for bit), but its
+    derivatives with respect to the field's parameters and the radius come from the field
+    at the four nodes around each lookup (`analytic_slope` there), not from the n x n
+    texture: the same derivative to rounding, at a cost set by the number of lookups (a
+    render's hits) instead of the texture's size, and with no texture-sized residuals in
+    reverse mode. Along the hit point the derivative is the texture's own (bilinear)."""
+
+    data: Float[Array, "n n 3"]
+    radius: Float[Array, ""]
+    field: AbstractHeightField
+
+    @property
+    def texture(self) -> NormalMap:
+        return NormalMap(data=self.data, radius=self.radius)
+
+    def perturb(self, x, y):
+        return _field_lookup(self, jnp.asarray(x), jnp.asarray(y))
+
+
+def sparse_normal_map(field: AbstractHeightField, radius, resolution: int, dtype=None):
+    """`normal_map(field, radius, resolution)` (method "autodiff") as a `FieldNormalMap`:
+    the texture is sampled with the field's and the radius's gradients stopped, and the
+    derivatives of its lookups reach them through the field at the nodes looked up."""
+    radius = _leaf(radius)
+    tex = normal_map(jax.lax.stop_gradient(field), jax.lax.stop_gradient(radius),
+                     resolution, dtype=dtype)  # fmt: skip
+    return FieldNormalMap(data=tex.data, radius=radius.astype(tex.radius.dtype), field=field)
+
+
 def suggested_resolution(field: AbstractHeightField, nodes_per_sigma: float = 4.0) -> int:
     """A texture resolution n that resolves `field` (outside jit: reads concrete values).
 
@@ -193,14 +295,19 @@ def grinder_surface(
     radius,
     resolution: int | str | None = "auto",
     method: str = "autodiff",
+    sparse_gradient: bool = False,
 ) -> AbstractGrinderSurface:
     """What the tracer's hook takes for one surface: a `NormalMap` of the given resolution
     ("auto": `suggested_resolution`), or with resolution=None the `AnalyticGrinder` (exact
-    slope at each hit, no texture)."""
+    slope at each hit, no texture). `sparse_gradient` (method "autodiff"): a
+    `FieldNormalMap` instead, the same lookups with derivatives from the field at the
+    nodes looked up (`sparse_normal_map`: what a gradient of a render wants)."""
     if resolution is None:
         return AnalyticGrinder(field, radius)
     if resolution == "auto":
         resolution = suggested_resolution(field)
+    if sparse_gradient and method == "autodiff":
+        return sparse_normal_map(field, radius, resolution)
     return normal_map(field, radius, resolution, method)
 
 

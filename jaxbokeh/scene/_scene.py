@@ -106,12 +106,20 @@ class Focus(eqx.Module):
 class Grinder(eqx.Module):
     """The virtual grinder on the chosen surfaces: the same `params` on each, with its own
     random pattern (`GrinderParams.for_surface`), normal maps of `resolution` (None:
-    analytic slopes), built at render time (so gradients reach the parameters)."""
+    analytic slopes), built at render time (so gradients reach the parameters).
+
+    `sparse_gradient` (default): the maps are sampled with stopped gradients and a
+    lookup's derivative with respect to the parameters comes from the field at the four
+    nodes around each hit (`jaxbokeh.grinder.FieldNormalMap`): the same image bit for bit
+    and the same gradient to rounding, at a cost set by the rays instead of the maps'
+    resolution^2 nodes (whose reverse-mode residuals do not fit in memory at 1024^2).
+    False: differentiate through the whole maps (the reference)."""
 
     params: GrinderParams
     surfaces: tuple[int, ...] = eqx.field(static=True)
     resolution: int | None = eqx.field(static=True)
     seed: int = eqx.field(static=True)
+    sparse_gradient: bool = eqx.field(static=True, default=True)
 
     def surfaces_for(self, lens: LensSystem) -> tuple:
         """The tracer's per-surface grinder tuple (None where not ground)."""
@@ -122,7 +130,8 @@ class Grinder(eqx.Module):
                 out.append(None)
                 continue
             field = cast_floating(self.params.for_surface(i), lens.dtype)
-            out.append(grinder_surface(field, lens.semi_diameter[i], self.resolution))
+            out.append(grinder_surface(field, lens.semi_diameter[i], self.resolution,
+                                       sparse_gradient=self.sparse_gradient))  # fmt: skip
         return tuple(out)
 
 
