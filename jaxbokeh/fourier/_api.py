@@ -9,7 +9,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Complex, Inexact
 
 from jaxbokeh.fourier._candan import candan_frft
-from jaxbokeh.fourier._chirp import chirp_frft
+from jaxbokeh.fourier._chirp import chirp_frft, chirp_frft2
 from jaxbokeh.fourier._dense import apply_matrix, direct_matrix, frft_matrix
 from jaxbokeh.fourier._grid import as_complex, check_length, table_dtype
 
@@ -29,6 +29,11 @@ def _order(alpha, dtype) -> Array:
     return alpha.astype(table_dtype(dtype, alpha.dtype))
 
 
+def _check_devices(devices) -> None:
+    if devices is not None and (not isinstance(devices, int) or devices < 1):
+        raise ValueError(f"devices must be a positive integer or None, got {devices!r}")
+
+
 def _last_axis(
     x: Array,
     alpha: Array,
@@ -39,8 +44,7 @@ def _last_axis(
 ) -> Array:
     n = x.shape[-1]
     check_length(n)
-    if devices is not None and (not isinstance(devices, int) or devices < 1):
-        raise ValueError(f"devices must be a positive integer or None, got {devices!r}")
+    _check_devices(devices)
     if method == "chirp":
         return chirp_frft(x, alpha, block_elems, devices)
     if method == "dfrft":
@@ -127,6 +131,9 @@ def frft2(
     if alpha.shape != (2,):
         raise ValueError(f"frft2 order must be a scalar or a pair, got shape {alpha.shape}")
     ay, ax = _order(alpha[0], x.dtype), _order(alpha[1], x.dtype)
+    if method == "chirp":  # the second pass over column slabs, no whole-array transposes
+        _check_devices(devices)
+        return chirp_frft2(x, ay, ax, block_elems, devices)
     out = _last_axis(x, ax, method, oversample, block_elems, devices)
     out = jnp.swapaxes(out, -1, -2)
     return jnp.swapaxes(_last_axis(out, ay, method, oversample, block_elems, devices), -1, -2)

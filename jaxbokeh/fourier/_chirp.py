@@ -58,9 +58,10 @@ from jaxbokeh.fourier._grid import (
 )
 from jaxbokeh.fourier._phases import coefficients, turns
 
-__all__ = ["chirp_frft", "reduce_order"]
+__all__ = ["chirp_frft", "chirp_frft2", "reduce_order"]
 
-BLOCK_ELEMS = 8192  # samples per row block (see `_by_row_blocks`)
+BLOCK_ELEMS = 8192  # samples per row block (see `_per_block`)
+ROW_PAD = 16  # samples added to the rows between the passes of `chirp_frft2`
 
 
 def reduce_order(alpha) -> tuple[Array, Array]:
@@ -163,6 +164,16 @@ def _rows(shared: tuple, x: Complex[Array, "rows n"]) -> Array:
     return out + jnp.where(beta == 0, snap, jnp.zeros_like(snap))
 
 
+def _shared(n: int, alpha, dtype) -> tuple:
+    k, beta = reduce_order(jnp.asarray(alpha))
+    return k, beta, _tables(n, beta, dtype)
+
+
+def _check_complex(x: Array) -> None:
+    if x.dtype != complex_dtype(x.dtype):
+        raise TypeError(f"chirp_frft expects complex input, got {x.dtype}")
+
+
 def chirp_frft(
     x: Complex[Array, "... n"],
     alpha,
@@ -173,20 +184,45 @@ def chirp_frft(
     in blocks of rows of about `block_elems` samples (default `BLOCK_ELEMS`), shared out
     over `devices` host devices (default: every local device; CPU only)."""
     check_length(x.shape[-1])
-    if x.dtype != complex_dtype(x.dtype):
-        raise TypeError(f"chirp_frft expects complex input, got {x.dtype}")
+    _check_complex(x)
     n = x.shape[-1]
-    k, beta = reduce_order(jnp.asarray(alpha))
-    shared = (k, beta, _tables(n, beta, x.dtype))
+    shared = _shared(n, alpha, x.dtype)
     if jax.default_backend() != "cpu":  # one batched pass: a loop of small steps idles a GPU
         return _rows(shared, x.reshape(-1, n)).reshape(x.shape)
     return _by_row_blocks(_rows, shared, x, block_elems, devices)
 
 
-def _by_row_blocks(fn, shared, x: Array, block_elems=None, devices=None) -> Array:
-    """fn(shared, block) over blocks of rows of x (a `lax.map`), each about `block_elems`
-    samples (default: the module's `BLOCK_ELEMS`, read at trace time), the blocks shared
-    out over `devices` host devices (default all local ones) when there are enough.
+def chirp_frft2(
+    x: Complex[Array, "... ny nx"],
+    alpha_y,
+    alpha_x,
+    block_elems: int | None = None,
+    devices: int | None = None,
+) -> Complex[Array, "... ny nx"]:
+    """F^alpha_x along the last axis, then F^alpha_y along the one before (`chirp_frft`
+    along -1, then along -2).
+
+    On XLA:CPU each pass writes its rows ROW_PAD samples longer than they are: a transpose
+    that reads rows 2^k samples apart maps them all to the same cache sets (1024^2
+    complex64: 8-9 ms a transpose, 2.5-3 ms from rows 1040 apart; the two transposes were
+    a quarter of the transform)."""
+    ny, nx = x.shape[-2:]
+    check_length(ny)
+    check_length(nx)
+    _check_complex(x)
+    sx, sy = _shared(nx, alpha_x, x.dtype), _shared(ny, alpha_y, x.dtype)
+    if jax.default_backend() != "cpu":
+        out = jnp.swapaxes(_rows(sx, x.reshape(-1, nx)).reshape(x.shape), -1, -2)
+        return jnp.swapaxes(_rows(sy, out.reshape(-1, ny)).reshape(out.shape), -1, -2)
+    out = _by_row_blocks(_rows, sx, x, block_elems, devices, ROW_PAD)
+    out = jnp.swapaxes(out[..., :nx], -1, -2)
+    out = _by_row_blocks(_rows, sy, out, block_elems, devices, ROW_PAD)
+    return jnp.swapaxes(out[..., :ny], -1, -2)
+
+
+def _per_block(n: int, block_elems: int | None) -> int:
+    """Rows of length n per block: about `block_elems` samples (default: the module's
+    `BLOCK_ELEMS`, read at trace time).
 
     The pipeline makes ~10 temporaries of four times the block's size. Row blocks that fit
     in cache, with buffers reused from one loop step to the next, run 2-3x faster on
@@ -195,39 +231,59 @@ def _by_row_blocks(fn, shared, x: Array, block_elems=None, devices=None) -> Arra
     `python experiments/bench_frft.py configs/experiments/bench_frft_blocks.yaml`
     (1 to 64 rows per block; `frft(..., block_elems=)`): 8192 samples is within noise of
     the best at N = 512 to 2048.
-
-    Every block has the same shape whatever the number of devices (rows are padded to a
-    whole number of blocks per device), so each row is computed by the same code.
     """
+    return max(1, (BLOCK_ELEMS if block_elems is None else block_elems) // n)
+
+
+def _by_row_blocks(fn, shared, x: Array, block_elems=None, devices=None, pad=0) -> Array:
+    """fn(shared, block) over blocks of `_per_block` rows of x (zero rows pad the last);
+    `pad` zeros appended to every output row."""
     n = x.shape[-1]
     flat = x.reshape(-1, n)
     nrows = flat.shape[0]
-    per = max(1, (BLOCK_ELEMS if block_elems is None else block_elems) // n)
-    ndev = jax.local_device_count() if devices is None else min(devices, jax.local_device_count())
-    if ndev > 1 and nrows >= ndev * per:
-        total = -(-nrows // (ndev * per)) * ndev * per
-        mesh = Mesh(np.array(jax.local_devices()[:ndev]), ("rows",))
-        run = jax.shard_map(
-            lambda s, b: _blocks(fn, s, b, per),
-            mesh=mesh, in_specs=(P(), P("rows")), out_specs=P("rows"), check_vma=False,
-        )  # fmt: skip
-        out = run(shared, _pad_rows(flat, total))
-    elif nrows <= per:
-        out = fn(shared, flat)
+    per = _per_block(n, block_elems)
+    if nrows <= per:
+        items = flat[None]
     else:
-        out = _blocks(fn, shared, _pad_rows(flat, -(-nrows // per) * per), per)
-    return out[:nrows].reshape(x.shape)
+        items = _pad(flat, -(-nrows // per) * per).reshape(-1, per, n)
+    if pad:
+        inner = fn
+
+        def fn(shared, block):
+            return jnp.pad(inner(shared, block), ((0, 0), (0, pad)))
+
+    out = _map_items(fn, shared, items, devices)
+    return out.reshape(-1, n + pad)[:nrows].reshape(*x.shape[:-1], n + pad)
 
 
-def _pad_rows(flat: Array, total: int) -> Array:
-    pad = total - flat.shape[0]
-    return jnp.concatenate([flat, jnp.zeros((pad, flat.shape[1]), flat.dtype)]) if pad else flat
+def _map_items(fn, shared, items: Array, devices=None) -> Array:
+    """fn(shared, item) for every item along axis 0 (a `lax.map`), the items shared out
+    over `devices` host devices (default all local ones) when there are enough.
+
+    Every item keeps its shape whatever the number of devices (zero items pad the count
+    to a multiple of it), so each row is computed by the same code, bitwise."""
+    count = items.shape[0]
+    ndev = jax.local_device_count()
+    ndev = ndev if devices is None else min(devices, ndev)
+    if ndev > 1 and count >= ndev:
+        mesh = Mesh(np.array(jax.local_devices()[:ndev]), ("items",))
+        run = jax.shard_map(
+            lambda s, its: _each(fn, s, its),
+            mesh=mesh, in_specs=(P(), P("items")), out_specs=P("items"), check_vma=False,
+        )  # fmt: skip
+        return run(shared, _pad(items, -(-count // ndev) * ndev))[:count]
+    return _each(fn, shared, items)
 
 
-def _blocks(fn, shared, flat: Array, per: int) -> Array:
-    """fn over consecutive blocks of `per` rows (the row count is a multiple of per)."""
-    n = flat.shape[-1]
-    if flat.shape[0] == per:
-        return fn(shared, flat)
-    out = jax.lax.map(lambda b: fn(shared, b), flat.reshape(-1, per, n))
-    return out.reshape(-1, n)
+def _each(fn, shared, items: Array) -> Array:
+    if items.shape[0] == 1:
+        return fn(shared, items[0])[None]
+    return jax.lax.map(lambda it: fn(shared, it), items)
+
+
+def _pad(items: Array, total: int) -> Array:
+    """items with zero items appended along axis 0 up to `total`."""
+    pad = total - items.shape[0]
+    if not pad:
+        return items
+    return jnp.concatenate([items, jnp.zeros((pad,) + items.shape[1:], items.dtype)])
