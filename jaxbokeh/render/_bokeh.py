@@ -4,7 +4,9 @@ Pipeline (Joo et al. 2016, Sec. 5): an N x N entrance grid aimed at the lens for
 (`aim_window`, host side, from a coarse probe trace), `trace` with the stop aperture, then
 the flux-exact triangle rasterizer (`rasterize`). The sensor is the lens's image plane
 (focus it first: `jaxbokeh.focus`). Rows of the grid are rendered in blocks that share
-their boundary row, so memory is bounded and the sum over blocks equals the whole image.
+their boundary row, each generated, traced and rasterized on its own (the whole grid is
+never held), so memory is bounded and the sum over blocks equals the whole image; the
+blocks do not depend on the number of devices, and their images are summed in order.
 """
 
 from __future__ import annotations
@@ -155,19 +157,14 @@ def render_bokeh(
         z_plane = entrance_plane_z(lens)
     if window is None:
         window = aim_window(lens, light, aperture=aperture, wavelength_nm=wavelength_nm).window
-    grid = entrance_grid(light, window, n, z_plane, wavelength_nm, lens.dtype)
     blocks = _blocks(n, max(1, block_rays // n))
     image = jnp.zeros(sensor.shape, lens.dtype)
     t0 = time.perf_counter()
-    for i, (a, b) in enumerate(blocks):
-        rays = type(grid.rays)(
-            grid.rays.origins.reshape(n, n, 3)[a : b + 1].reshape(-1, 3),
-            grid.rays.directions.reshape(n, n, 3)[a : b + 1].reshape(-1, 3),
-            grid.rays.wavelength,
-        )
-        res = trace(lens, rays, solver, aperture=aperture, grinder=grinder)
+    for i, (a, b) in enumerate(blocks):  # in a fixed order, whatever the devices
+        grid = entrance_grid(light, window, n, z_plane, wavelength_nm, lens.dtype, rows=(a, b + 1))
+        res = trace(lens, grid.rays, solver, aperture=aperture, grinder=grinder)
         pos = res.positions.reshape(b + 1 - a, n, 3)
-        w = grid.weights[a : b + 1] * res.transmission.reshape(b + 1 - a, n)
+        w = grid.weights * res.transmission.reshape(b + 1 - a, n)
         ok = res.valid.reshape(b + 1 - a, n)
         image = image + rasterize(pos, w, ok, sensor, cell_area=grid.cell_area)
         if progress:

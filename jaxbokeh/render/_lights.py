@@ -75,7 +75,7 @@ def entrance_plane_z(lens: LensSystem, margin: float = 1.0) -> float:
 class EntranceGrid(eqx.Module):
     """An N x N grid of rays on the entrance plane: `rays` (N^2, row-major, row 0 at y0),
     their energy `weights` per unit entrance area (N, N), the `cell_area` (mm^2), and the
-    grid's `points` (N, N, 2) on the plane."""
+    grid's `points` (N, N, 2) on the plane (a block of rows: R x N in place of N x N)."""
 
     rays: Rays
     weights: Float[Array, "n n"]
@@ -84,7 +84,7 @@ class EntranceGrid(eqx.Module):
 
     @property
     def n(self) -> int:
-        return self.weights.shape[0]
+        return self.weights.shape[1]
 
 
 def entrance_grid(
@@ -94,13 +94,21 @@ def entrance_grid(
     z_plane: float,
     wavelength_nm: float = 587.5618,
     dtype=jnp.float32,
+    *,
+    rows: tuple[int, int] | None = None,
 ) -> EntranceGrid:
     """N x N rays from `light` through the pixel centres of `window` = (x0, x1, y0, y1) (mm)
-    on the plane z = `z_plane` (mm); differentiable in the light's position and the window."""
+    on the plane z = `z_plane` (mm); differentiable in the light's position and the window.
+
+    `rows = (a, b)` makes only grid rows a <= i < b (the same values as those rows of the
+    whole grid): a block of (b - a) x N rays, so that a large grid is never held at once."""
+    a, b = (0, n) if rows is None else (int(rows[0]), int(rows[1]))
+    if not 0 <= a < b <= n:
+        raise ValueError(f"rows must satisfy 0 <= a < b <= n = {n}, got {rows}")
     x0, x1, y0, y1 = (jnp.asarray(v, dtype) for v in window)
     u = (jnp.arange(n, dtype=dtype) + 0.5) / n
-    xs, ys = x0 + (x1 - x0) * u, y0 + (y1 - y0) * u
-    gx, gy = jnp.meshgrid(xs, ys)  # (n, n): row i at ys[i]
+    xs, ys = x0 + (x1 - x0) * u, y0 + (y1 - y0) * u[a:b]
+    gx, gy = jnp.meshgrid(xs, ys)  # (b - a, n): row i at ys[i]
     z = jnp.full_like(gx, z_plane)
     pts = jnp.stack([gx, gy, z], -1)
     if light.at_infinity:
@@ -108,8 +116,10 @@ def entrance_grid(
         w = jnp.broadcast_to(d[..., 2], gx.shape)
     else:
         d = pts - jnp.asarray(light.position, dtype)
-        r2 = jnp.sum(d * d, -1)
-        w = d[..., 2] * r2**-1.5  # cos(theta) / r^2 = dz / r^3
+        r2 = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2]  # in order
+        # cos(theta) / r^2 = dz / r^3, by correctly rounded ops only (a vectorized pow can
+        # round differently from its scalar tail: a block of rows would not match)
+        w = d[..., 2] / (r2 * jnp.sqrt(r2))
     cell = (x1 - x0) * (y1 - y0) / (n * n)
     rays = Rays(pts.reshape(-1, 3), d.reshape(-1, 3), jnp.asarray(wavelength_nm, dtype))
     return EntranceGrid(rays, w, cell, pts[..., :2])
