@@ -100,3 +100,30 @@ def test_bench_cli_smoke(tmp_path):
 def test_every_script_runs_its_smoke_config(name, tmp_path):
     _experiment(name, SMOKE / f"{name}.yaml", tmp_path)
     assert any(tmp_path.iterdir()), f"{name} wrote nothing"
+
+
+@pytest.mark.slow
+def test_bench_raster_smoke(tmp_path):
+    _experiment("bench_raster", SMOKE / "bench_raster.yaml", tmp_path)
+    result = json.loads((tmp_path / "bench_raster.json").read_text())
+    (row,) = result["rows"]
+    assert (row["lens"], row["rays"], row["sensor_pixels"]) == ("sony_fe55", 64, [512, 512])
+    assert len(row["trace_runs_s"]) == len(row["raster_runs_s"]) == result["repeat"] == 1
+    assert row["trace_s"] > 0 and row["raster_s"] > 0 and 0 < row["passed"] <= 64 * 64
+    assert row["ratio"] == pytest.approx(row["raster_s"] / row["trace_s"])
+    assert row["flux"] > 0 and row["min_pixel"] > -1e-9 * row["flux"]
+    assert len(result["meta"]["devices"]) == 2  # the config's cpu_devices
+    assert "| sony_fe55 | 64^2 | 512x512 |" in (tmp_path / "bench_raster.md").read_text()
+
+
+@pytest.mark.slow
+def test_bench_scale_smoke(tmp_path):
+    _experiment("bench_scale", SMOKE / "bench_scale.yaml", tmp_path)
+    result = json.loads((tmp_path / "bench_scale.json").read_text())
+    rows = result["rows"]
+    assert [r["devices"] for r in rows] == [1, 2] and result["rays"] == 96
+    for r in rows:
+        assert r["blocks"] == 5 and r["wall_s"] > 0 and r["peak_rss_mib"] > 0
+        assert r["bitwise_equal_to_first"] and r["max_ulps_from_first"] == 0
+        assert r["flux"] == rows[0]["flux"] > 0
+    assert "| 2 | 5 |" in (tmp_path / "bench_scale.md").read_text()
