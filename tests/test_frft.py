@@ -354,22 +354,21 @@ def test_float32_without_x64():
 
 
 def test_host_devices_do_not_change_the_result():
-    """XLA:CPU runs an FFT on one core, so the chirp rows are shared out over the host
-    devices; the blocks keep their shape, so 1 and 3 devices agree bitwise in the
-    values and the gradient in x (d/dalpha, a sum over rows, to rounding), and a vmap over
-    per-wavelength orders (`ringing`) goes through the sharding."""
+    """XLA:CPU runs an FFT on one core, so the chirp rows can be shared out over host
+    devices (`devices`); the blocks keep their shape, so 1 and 3 devices agree bitwise in
+    the values and the gradient in x (d/dalpha, a sum over rows, to rounding), and a vmap
+    over per-wavelength orders goes through the sharding."""
     code = textwrap.dedent(
         """
         import os
         os.environ["XLA_FLAGS"] = "--xla_force_host_platform_device_count=3"
         import jax, jax.numpy as jnp, numpy as np
         jax.config.update("jax_enable_x64", True)
-        from jaxbokeh.fourier import frft, frft2, ringing
+        from jaxbokeh.fourier import frft, frft2
         assert jax.local_device_count() == 3
         rng = np.random.default_rng(1)
         x = rng.standard_normal((2, 64, 64)) + 1j * rng.standard_normal((2, 64, 64))
         w = jnp.asarray(rng.uniform(0.5, 1.5, x.shape))
-        tex = jnp.asarray(rng.uniform(0, 1, (3, 24, 24)))
         for dt in (jnp.complex64, jnp.complex128):
             z = jnp.asarray(x, dt)
             runs = []
@@ -386,10 +385,11 @@ def test_host_devices_do_not_change_the_result():
                 # d/dalpha sums the rows' contributions: per device, then across devices
                 tol = 1e-5 if dt == jnp.complex64 else 1e-12
                 np.testing.assert_allclose(other[3], runs[0][3], rtol=tol)
-        alphas = jnp.asarray([0.1, 0.15, 0.2])
-        stack = ringing(tex, alphas)  # a vmap over the orders, through the shard_map
-        for t, a, r in zip(tex, alphas, stack, strict=True):
-            np.testing.assert_allclose(r, ringing(t, a), rtol=0, atol=1e-13)
+        alphas = jnp.asarray([0.1, 0.15, 0.2])  # a vmap over the orders, through shard_map
+        stack = jax.vmap(lambda a: frft2(z, a, block_elems=256, devices=None))(alphas)
+        for a, out in zip(alphas, stack, strict=True):
+            ref = frft2(z, a, block_elems=256)
+            np.testing.assert_allclose(out, ref, rtol=0, atol=1e-13 * np.abs(ref).max())
         print("ok")
         """
     )

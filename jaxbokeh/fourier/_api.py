@@ -30,7 +30,9 @@ def _order(alpha, dtype) -> Array:
 
 
 def _check_devices(devices) -> None:
-    if devices is not None and (not isinstance(devices, int) or devices < 1):
+    if devices is not None and (
+        isinstance(devices, bool) or not isinstance(devices, int) or devices < 1
+    ):
         raise ValueError(f"devices must be a positive integer or None, got {devices!r}")
 
 
@@ -40,7 +42,7 @@ def _last_axis(
     method: str,
     oversample: int,
     block_elems: int | None = None,
-    devices: int | None = None,
+    devices: int | None = 1,
 ) -> Array:
     n = x.shape[-1]
     check_length(n)
@@ -67,7 +69,7 @@ def frft(
     method: str = "chirp",
     oversample: int = 1,
     block_elems: int | None = None,
-    devices: int | None = None,
+    devices: int | None = 1,
 ) -> Complex[Array, ...]:
     """Fractional Fourier transform of order `alpha` along `axis` (batched over the rest).
 
@@ -91,8 +93,10 @@ def frft(
         block_elems: "chirp" transforms rows in blocks of about this many samples
             (default 8192, the fastest on XLA:CPU; a speed knob, results identical).
         devices: "chirp" on XLA:CPU shares the row blocks out over this many host devices
-            (default: every local one, see `jaxbokeh.use_cpu_cores`; XLA:CPU runs an FFT
-            on one core). A speed knob: the result is the same bitwise for any count.
+            (None: every local one, see `jaxbokeh.use_cpu_cores`; XLA:CPU runs an FFT on
+            one core). A speed knob: the result is the same bitwise for any count (d/da
+            to rounding); the output is then sharded over the devices, and inputs must
+            not be committed to one device.
 
     Returns:
         Complex array of x's shape. Accuracy (chirp): relative L2 ~2e-7 (complex64) and
@@ -115,7 +119,7 @@ def frft2(
     method: str = "chirp",
     oversample: int = 1,
     block_elems: int | None = None,
-    devices: int | None = None,
+    devices: int | None = 1,
 ) -> Complex[Array, "... ny nx"]:
     """Separable 2-D FrFT over the last two axes: `frft` along -1, then along -2.
 

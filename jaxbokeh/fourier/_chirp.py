@@ -31,9 +31,11 @@ Implementation (per row, length N):
   convolution, each group one batched call, instead of two length-N and three length-2N
   FFTs (experiments/bench_frft.py, `baseline`). The sign modulations of the centred DFT,
   the chirps, the bin twiddles and the output factor are folded into O(N) tables;
-* on XLA:CPU an FFT or a fused loop runs on one core: the rows are shared out over the
-  host devices (`jaxbokeh.use_cpu_cores`), in blocks of the same shape as on one device,
-  so the result does not depend on the number of devices (bitwise);
+* on XLA:CPU an FFT or a fused loop runs on one core: with `devices` the rows are shared
+  out over host devices (`jaxbokeh.use_cpu_cores`), in blocks of the same shape as on one
+  device, so the result does not depend on the number of devices (bitwise). Opt-in: on
+  the loaded 2-core machine two devices were slower than one (experiments/bench_frft.py);
+  the output then lives on every device;
 * at integer orders (beta == 0) the exact result F^k x is returned; the derivatives (in x
   and in the order) still come from the chirp pipeline, so d/da is continuous through 0.
 """
@@ -178,11 +180,11 @@ def chirp_frft(
     x: Complex[Array, "... n"],
     alpha,
     block_elems: int | None = None,
-    devices: int | None = None,
+    devices: int | None = 1,
 ) -> Complex[Array, "... n"]:
     """F^alpha along the last axis of complex `x` (Ozaktas 1996; see the module docstring),
     in blocks of rows of about `block_elems` samples (default `BLOCK_ELEMS`), shared out
-    over `devices` host devices (default: every local device; CPU only)."""
+    over `devices` host devices (None: every local device; CPU only)."""
     check_length(x.shape[-1])
     _check_complex(x)
     n = x.shape[-1]
@@ -197,7 +199,7 @@ def chirp_frft2(
     alpha_y,
     alpha_x,
     block_elems: int | None = None,
-    devices: int | None = None,
+    devices: int | None = 1,
 ) -> Complex[Array, "... ny nx"]:
     """F^alpha_x along the last axis, then F^alpha_y along the one before (`chirp_frft`
     along -1, then along -2).
@@ -235,7 +237,7 @@ def _per_block(n: int, block_elems: int | None) -> int:
     return max(1, (BLOCK_ELEMS if block_elems is None else block_elems) // n)
 
 
-def _by_row_blocks(fn, shared, x: Array, block_elems=None, devices=None, pad=0) -> Array:
+def _by_row_blocks(fn, shared, x: Array, block_elems=None, devices=1, pad=0) -> Array:
     """fn(shared, block) over blocks of `_per_block` rows of x (zero rows pad the last);
     `pad` zeros appended to every output row."""
     n = x.shape[-1]
@@ -256,9 +258,9 @@ def _by_row_blocks(fn, shared, x: Array, block_elems=None, devices=None, pad=0) 
     return out.reshape(-1, n + pad)[:nrows].reshape(*x.shape[:-1], n + pad)
 
 
-def _map_items(fn, shared, items: Array, devices=None) -> Array:
+def _map_items(fn, shared, items: Array, devices=1) -> Array:
     """fn(shared, item) for every item along axis 0 (a `lax.map`), the items shared out
-    over `devices` host devices (default all local ones) when there are enough.
+    over `devices` host devices (None: all local ones) when there are enough.
 
     Every item keeps its shape whatever the number of devices (zero items pad the count
     to a multiple of it), so each row is computed by the same code, bitwise."""
