@@ -1,17 +1,27 @@
-"""Bokeh render timings in the layout of the paper's Table 2: trace and rasterization.
+"""Render-plus-gradient cost for fitting: forward, value-and-grad (VJP) and a Jacobian.
 
-For each shipped lens (its on-axis render config, `configs/bokeh/<lens>_on_axis.yaml`, as a
-`jaxbokeh.load_scene` scene): the entrance grid of N^2 rays (N = 512, 1024) aimed by the
-scene's probe, then
+The scene: a shipped render config with a grinder on an aspheric lens (default the Sony
+FE 55 with onion rings on its five aspheres, `configs/bokeh/sony_fe55_on_axis_grinder.yaml`,
+normal maps of the config's resolution) with `pixels` x `pixels` px on the sensor (re-aimed
+by the probe), `rays`^2 rays and Fresnel ringing of a fixed FrFT order `alpha`, loaded with
+`jaxbokeh.load_scene` from the config `Scene.to_config` writes back with those changes.
+Parameters: every `grinder.<float leaf>` path and `frft.alpha` (`scene.parameters()`).
+The loss is what a fit would use: the sum of squared differences to a fixed target image
+(the render at ring_amplitude x 1.2 and alpha + 0.01). Timed, each jit-compiled:
 
-* trace: `jaxbokeh.trace` of the grid's rays with the scene's stop aperture and solver
-  (jit-compiled, one warm-up call), and
-* raster: `rasterize` of the traced sensor positions on the scene's sensor (warm),
+* forward: `render_scene(scene.with_parameters(v))`, the image;
+* vjp: `jax.value_and_grad` of the loss with respect to all the selected parameters;
+* jacfwd: `jax.jacfwd` of the image with respect to the `jacobian` paths (8 scalars):
+  the (H, W, 8) Jacobian a Gauss-Newton step wants (`jacrev` of the same would take one
+  VJP per pixel, H W of them: not run);
+* dense_vjp (optional, small sizes): the vjp with `Grinder.sparse_gradient=False`, the
+  derivative through the whole normal maps (the plain path), and its gradient's largest
+  relative difference from the default's.
 
-each the median of `repeat` (>= 3) timed runs with `jax.block_until_ready`, lens after
-lens for each grid size. Peak resident memory (`ru_maxrss`) is read after the 1024^2 runs.
-The paper's numbers (Joo et al. 2016, Table 2, GTX 980 Ti) are for different lenses on
-different hardware and are listed only for reference.
+Compile time = first call minus the median of the timed calls; the timed calls alternate
+(forward, vjp, jacfwd, ...) for `repeat` rounds, so load changes hit all alike; ratios
+to the forward are per round (range) and of the medians. Checks: J^T dL/dimage from the
+Jacobian equals the VJP's gradient on the Jacobian's paths (relative difference).
 
     python experiments/bench_render.py [configs/experiments/bench_render.yaml] [--out DIR]
 
@@ -20,143 +30,195 @@ Writes `bench_render.json` and `bench_render.md` into `out_dir`.
 
 from __future__ import annotations
 
-import functools
-import resource
-import sys
+import statistics
+import tempfile
+import time
 
 import common
 
 DEFAULTS = dict(
-    lenses=["sony_fe55", "canon_rf50", "pentax_dfa50", "canon_rf24"],
-    grids=[512, 1024],
-    repeat=5,
+    config="configs/bokeh/sony_fe55_on_axis_grinder.yaml",
+    pixels=128,
+    rays=256,
+    resolution=None,  # normal-map resolution: None keeps the config's
+    alpha=0.08,  # the FrFT order (near `alpha: auto` of this scene at 128 px: 0.083)
+    pad=2,
+    dtype="float32",
+    jacobian=[
+        "grinder.ring_amplitude", "grinder.ring_width", "grinder.spacing_irregularity",
+        "grinder.amplitude_irregularity", "grinder.jitter_amplitude",
+        "grinder.jitter_coherence", "grinder.noise_level", "frft.alpha",
+    ],  # fmt: skip
+    repeat=3,
+    dense_vjp=False,
 )
-# Joo et al. 2016, Table 2 (ms, GTX 980 Ti): trace 512^2, 1024^2; raster 512^2, 1024^2
-PAPER = {
-    "system 1": (0.77, 2.43, 0.26, 0.59),
-    "system 2": (1.14, 3.97, 0.43, 0.79),
-    "system 3": (0.87, 2.76, 0.24, 0.59),
-    "system 4": (0.65, 2.10, 0.29, 0.62),
-}
 
 
-def _maxrss_mib() -> float:
-    r = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    return r / 2**20 if sys.platform == "darwin" else r / 1024  # bytes on macOS, KiB else
+def _scene(cfg):
+    import jax.numpy as jnp
+
+    import jaxbokeh as jb
+    from jaxbokeh.io import write_render_config
+
+    dtype = jnp.dtype(cfg["dtype"])
+    base = jb.load_scene(common.ROOT / cfg["config"], dtype=dtype)
+    mapping = base.to_config()
+    mapping["name"] = f"{mapping['name']}_grad"
+    mapping["sensor"] = {"pixels": int(cfg["pixels"])}  # re-sized around the probed spot
+    mapping.pop("entrance_window_mm")
+    mapping["rays"] = int(cfg["rays"])
+    mapping["frft"] = {"alpha": float(cfg["alpha"]), "pad": int(cfg["pad"])}
+    if cfg["resolution"] is not None:
+        mapping["grinder"]["resolution"] = int(cfg["resolution"])
+    with tempfile.TemporaryDirectory() as tmp:
+        path = write_render_config(mapping, f"{tmp}/scene.yaml")
+        return jb.load_scene(path, dtype=dtype)
 
 
-def _median(fn, repeat: int) -> tuple[float, list[float]]:
-    tm, _ = common.timed(fn, repeat)  # one warm-up (compile) call, then `repeat`
-    return tm.median_s, list(tm.runs_s)
+def _call(fn, arg):
+    import jax
+
+    t0 = time.perf_counter()
+    out = jax.block_until_ready(fn(arg))
+    return time.perf_counter() - t0, out
 
 
-def run(lenses, grids, repeat):
+def run(cfg):
+    import dataclasses
 
     import equinox as eqx
     import jax
     import jax.numpy as jnp
+    import numpy as np
 
     import jaxbokeh as jb
-    from jaxbokeh.render import entrance_grid, rasterize
 
-    @eqx.filter_jit
-    def traced(lens, rays, solver, aperture):
-        res = jb.trace(lens, rays, solver, aperture=aperture)
-        return res.positions, res.valid, res.transmission
+    scene = _scene(cfg)
+    params = scene.parameters()
+    chosen = {k: v for k, v in params.items() if k.startswith("grinder.") or k == "frft.alpha"}
+    jac_paths = list(cfg["jacobian"])
+    for p in jac_paths:
+        if p not in chosen or chosen[p].shape != ():
+            raise ValueError(f"jacobian: {p!r}: not a scalar grinder or frft path")
 
-    scenes = {name: jb.load_scene(common.BOKEH_DIR / f"{name}_on_axis.yaml") for name in lenses}
-    rows = {name: dict(lens=name, config=f"configs/bokeh/{name}_on_axis.yaml",
-                       lens_name=scenes[name].lens.name) for name in lenses}  # fmt: skip
-    for n in grids:
-        for name in lenses:
-            s = scenes[name]
-            lens = s.focused_lens()
-            grid = entrance_grid(s.light.point_light(), s.window, n, s.z_plane,
-                                 s.wavelength_nm, lens.dtype)  # fmt: skip
-            rays = jax.block_until_ready(grid.rays)
-            trace_fn = functools.partial(traced, lens, rays, s.solver, s.aperture)
-            t_trace, all_trace = _median(trace_fn, repeat)
-            pos, ok, tr = traced(lens, rays, s.solver, s.aperture)
-            pos, ok = pos.reshape(n, n, 3), ok.reshape(n, n)
-            w = grid.weights * tr.reshape(n, n)
-            cell = grid.cell_area
-            raster_fn = functools.partial(rasterize, pos, w, ok, s.sensor, cell_area=cell)
-            t_raster, all_raster = _median(raster_fn, repeat)
-            image = rasterize(pos, w, ok, s.sensor, cell_area=cell)
-            r = rows[name]
-            r[f"trace_{n}_s"], r[f"trace_{n}_all_s"] = t_trace, all_trace
-            r[f"raster_{n}_s"], r[f"raster_{n}_all_s"] = t_raster, all_raster
-            r[f"passed_{n}"] = int(jnp.sum(ok))
-            r[f"flux_{n}"] = float(jnp.sum(image))
-            r["sensor_pixels"] = list(s.sensor.shape)
-            common.log(f"{name:13s} {n:5d}^2: trace {t_trace * 1e3:9.1f} ms, raster "
-                  f"{t_raster * 1e3:9.1f} ms, passed {r[f'passed_{n}']}/{n * n}, "
-                  f"maxrss {_maxrss_mib():.0f} MiB")  # fmt: skip
-            del trace_fn, raster_fn, pos, ok, tr, w, image, grid, rays
-    return list(rows.values()), _maxrss_mib()
+    def image(s, v):
+        return jb.render_scene(s.with_parameters(v))[0]
 
+    moved = {"grinder.ring_amplitude": 1.2 * chosen["grinder.ring_amplitude"],
+             "frft.alpha": chosen["frft.alpha"] + 0.01}  # fmt: skip
+    target = jax.block_until_ready(jax.jit(lambda v: image(scene, v))(moved))
 
-def _fmt(v):
-    return "-" if v is None else f"{v * 1e3:.1f}"
+    def loss_of(s):
+        return lambda v: jnp.sum((image(s, v) - target) ** 2)
+
+    def of_vector(u):
+        return image(scene, {p: u[k] for k, p in enumerate(jac_paths)})
+
+    u0 = jnp.stack([chosen[p] for p in jac_paths])
+    fns = {
+        "forward": (jax.jit(lambda v: image(scene, v)), chosen),
+        "vjp": (jax.jit(jax.value_and_grad(loss_of(scene))), chosen),
+        "jacfwd": (jax.jit(jax.jacfwd(of_vector)), u0),
+    }
+    if cfg["dense_vjp"]:
+        plain = dataclasses.replace(scene.grinder, sparse_gradient=False)
+        dense = eqx.tree_at(lambda s: s.grinder, scene, plain)
+        fns["dense_vjp"] = (jax.jit(jax.value_and_grad(loss_of(dense))), chosen)
+    first, outs = {}, {}
+    for name, (fn, arg) in fns.items():
+        first[name], outs[name] = _call(fn, arg)
+        common.log(f"{name:9s} first call (compile + run) {first[name]:8.2f} s")
+    runs = {name: [] for name in fns}
+    for r in range(int(cfg["repeat"])):
+        for name, (fn, arg) in fns.items():
+            runs[name].append(_call(fn, arg)[0])
+        common.log(f"round {r}: " + ", ".join(f"{k} {v[-1]:.2f} s" for k, v in runs.items()))
+    rows = []
+    fwd = runs["forward"]
+    for name in fns:
+        med = statistics.median(runs[name])
+        per_round = [a / b for a, b in zip(runs[name], fwd, strict=True)]
+        rows.append(dict(mode=name, median_s=med, runs_s=runs[name], first_call_s=first[name],
+                         compile_s=max(first[name] - med, 0.0),
+                         ratio_to_forward=med / statistics.median(fwd),
+                         ratio_per_round=[min(per_round), max(per_round)]))  # fmt: skip
+    img = np.asarray(outs["forward"])
+    value, grad = outs["vjp"]
+    jac = np.asarray(outs["jacfwd"])  # (H, W, 8)
+    resid = 2 * (img.astype(np.float64) - np.asarray(target, np.float64))
+    from_jac = np.einsum("hwk,hw->k", jac.astype(np.float64), resid)
+    from_vjp = np.asarray([float(grad[p]) for p in jac_paths])
+    scale = np.maximum(np.abs(from_vjp), 1e-30)
+    checks = dict(
+        loss=float(value),
+        flux=float(img.sum()),
+        grad=dict(zip(jac_paths, from_vjp.tolist(), strict=True)),
+        jacobian_vs_vjp_rel=dict(zip(jac_paths, (np.abs(from_jac - from_vjp) / scale).tolist(),
+                                     strict=True)),  # fmt: skip
+        grad_finite=bool(all(np.all(np.isfinite(np.asarray(g))) for g in grad.values())),
+    )
+    if "dense_vjp" in outs:
+        dval, dgrad = outs["dense_vjp"]
+        rel = {p: float(np.max(np.abs(np.asarray(grad[p]) - np.asarray(dgrad[p])))
+                        / max(float(np.max(np.abs(np.asarray(dgrad[p])))), 1e-30))
+               for p in chosen}  # fmt: skip
+        checks["dense_vs_sparse_grad_rel"] = rel
+        checks["dense_loss_equal"] = bool(float(dval) == float(value))
+    info = dict(
+        config=cfg["config"], lens=scene.lens.name, sensor_pixels=list(scene.sensor.shape),
+        rays=scene.rays, ground_surfaces=list(scene.grinder.surfaces),
+        map_resolution=scene.grinder.resolution, alpha=float(chosen["frft.alpha"]),
+        parameters=sorted(chosen), parameter_count=int(sum(v.size for v in chosen.values())),
+        jacobian_paths=jac_paths, dtype=cfg["dtype"],
+    )  # fmt: skip
+    return info, rows, checks
 
 
 def main(argv=None) -> int:
     run_ = common.start("bench_render", DEFAULTS, argv, __doc__)
     cfg = run_.config
-    grids, repeat = list(cfg["grids"]), max(3, int(cfg["repeat"]))
-    rows, maxrss = run(cfg["lenses"], grids, repeat)
+    info, rows, checks = run(cfg)
     meta = run_.metadata(config=cfg)
-    wall = meta["runtime_s"]
-    machine = dict(platform=meta["cpu"], python=meta["python"], cpus=meta["cpu_count"],
-                   jax=meta["jax"], device=meta["devices"][0], dtype="float32",
-                   load_avg=meta["load_avg"])  # fmt: skip
-    spread = max(max(v) / min(v) for r in rows for k, v in r.items() if k.endswith("_all_s"))
-    result = dict(grids=grids, repeat=repeat, machine=machine, wall_s=wall,
-                  peak_rss_mib=maxrss, rows=rows, meta=meta,
-                  paper_table2_ms={k: dict(zip(("trace_512", "trace_1024", "raster_512",
-                                                "raster_1024"), v, strict=True))
-                                   for k, v in PAPER.items()})  # fmt: skip
-    run_.write_json("bench_render.json", result)
+    run_.write_json("bench_render.json", dict(scene=info, rows=rows, checks=checks, meta=meta))
+    table = common.table(
+        ["mode", "median s", "runs s", "compile s", "x forward (medians)", "x forward per round"],
+        [(r["mode"], f"{r['median_s']:.3f}", ", ".join(f"{t:.2f}" for t in r["runs_s"]),
+          f"{r['compile_s']:.1f}", f"{r['ratio_to_forward']:.2f}",
+          "{:.2f}-{:.2f}".format(*r["ratio_per_round"])) for r in rows],
+        right=4,
+    )  # fmt: skip
+    worst = max(checks["jacobian_vs_vjp_rel"].values())
     lines = [
-        "# Bokeh render timings (the paper's Table 2 layout)",
+        "# Render gradient for fitting: forward, value-and-grad, Jacobian",
         "",
-        f"Machine: {machine['platform']}, {machine['cpus']} CPUs, jax {machine['jax']}, "
-        f"device {machine['device']}, float32. Median of {repeat} timed runs after one "
-        "warm-up (compile) call, `jax.block_until_ready`; the machine was shared with other "
-        f"jobs (load average {machine['load_avg'][0]:.1f} at the end), so timings are noisy.",
+        f"Scene: `{info['config']}` ({info['lens']}), {info['sensor_pixels'][0]} x "
+        f"{info['sensor_pixels'][1]} px, {info['rays']}^2 rays, grinder normal maps "
+        f"{info['map_resolution']}^2 on surfaces {info['ground_surfaces']}, FrFT alpha "
+        f"{info['alpha']:g} (pad {cfg['pad']}), {info['dtype']}. Loss: sum of squared "
+        "differences to a fixed target render. vjp: `jax.value_and_grad` w.r.t. "
+        f"{len(info['parameters'])} paths ({info['parameter_count']} numbers: every "
+        "grinder float leaf and frft.alpha); jacfwd: `jax.jacfwd` of the image w.r.t. "
+        f"{len(info['jacobian_paths'])} scalars ({', '.join(info['jacobian_paths'])}).",
         "",
-        "Trace: `jaxbokeh.trace` (jit) of the on-axis scene's entrance grid (N^2 rays, aimed "
-        "by the scene's probe) with its stop aperture. Raster: `rasterize` of the traced "
-        "positions on the config's sensor (512^2 px). Times in ms.",
+        f"Machine: {meta['cpu']}, {meta['cpu_count']} CPUs, jax {meta['jax']}, device "
+        f"{meta['devices'][0]}; load average {meta['load_avg'][0]:.1f} at the end (shared: "
+        f"read the ratios). {cfg['repeat']} alternated rounds after one compile call each.",
         "",
-        "| system | trace 512^2 | trace 1024^2 | raster 512^2 | raster 1024^2 |",
-        "|---|---|---|---|---|",
+        *table,
+        "",
+        f"Checks: J^T dL/dimage from the Jacobian vs the VJP's gradient, largest relative "
+        f"difference {worst:.1e}; gradient finite: {checks['grad_finite']}.",
     ]
-    for r in rows:
-        lines.append(
-            f"| {r['lens']} (jaxbokeh, CPU) | {_fmt(r.get('trace_512_s'))} | "
-            f"{_fmt(r.get('trace_1024_s'))} | {_fmt(r.get('raster_512_s'))} | "
-            f"{_fmt(r.get('raster_1024_s'))} |"
-        )
-    for k, v in PAPER.items():
-        lines.append(f"| paper {k} (GTX 980 Ti) | " + " | ".join(f"{x:.2f}" for x in v) + " |")
+    if "dense_vs_sparse_grad_rel" in checks:
+        d = max(checks["dense_vs_sparse_grad_rel"].values())
+        lines.append(f"Dense maps (plain path) vs sparse gradient: largest relative "
+                     f"difference {d:.1e}; same loss: {checks['dense_loss_equal']}.")  # fmt: skip
     lines += [
         "",
-        "The paper's rows (Joo et al. 2016, Table 2) are other lenses (its systems 1-4) on a "
-        "GTX 980 Ti GPU: for reference only, not a like-for-like comparison (different "
-        "lenses, different hardware).",
-        "",
-        f"Largest spread of one cell's timed runs (max / min): {spread:.2f}x.",
-        "",
-        f"Peak resident memory (ru_maxrss) after the {max(grids)}^2 runs: {maxrss:.0f} MiB. "
-        f"Whole run: {wall:.0f} s.",
-        "",
-        "| lens | " + " | ".join(f"rays passed {n}^2" for n in grids) + " |",
-        "|---|" + "---|" * len(grids),
+        "`jacrev` of the image would be one VJP per pixel "
+        f"({info['sensor_pixels'][0] * info['sensor_pixels'][1]}): not run. Whole run: "
+        f"{meta['runtime_s']:.0f} s.",
     ]
-    for r in rows:
-        cells = [f"{r[f'passed_{n}']} ({r[f'passed_{n}'] / n**2:.1%})" for n in grids]
-        lines.append(f"| {r['lens']} | " + " | ".join(cells) + " |")
     run_.write_markdown("bench_render.md", lines)
     common.log("\n".join(lines))
     return 0
