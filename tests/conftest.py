@@ -43,6 +43,19 @@ def _free_compiled_code():
     jax.clear_caches()
 
 
+@pytest.fixture(autouse=True, scope="session")
+def _cache_in_tmp(tmp_path_factory):
+    """Point jaxbokeh's user cache (tuned iteration counts) at a session temp folder, for this
+    process and the subprocesses the tests start: the suite never writes ~/.cache."""
+    old = os.environ.get("JAXBOKEH_CACHE_DIR")
+    os.environ["JAXBOKEH_CACHE_DIR"] = str(tmp_path_factory.mktemp("jaxbokeh_cache"))
+    yield
+    if old is None:
+        os.environ.pop("JAXBOKEH_CACHE_DIR", None)
+    else:
+        os.environ["JAXBOKEH_CACHE_DIR"] = old
+
+
 SLOW_LIST = pathlib.Path(__file__).with_name("slow_tests.txt")
 
 
