@@ -31,8 +31,9 @@ Writes bench_frft.json and bench_frft.md (the block sweep: bench_frft_blocks.jso
 
 Each size runs in a fresh process (the state the dense and torch runs leave in the
 allocator slowed the next size's chirp by 1.6x); torch-frft shares the process of its size.
-On the 2-core CI CPU the full run (512, 1024, 2048, repeats 6, torch-frft at all sizes)
-takes about 5 minutes, 3 of them in torch-frft at 2048.
+On the 2-core CI CPU the shipped config (torch-frft up to 1024) took 10 minutes with the
+machine loaded (load average 7-8), 6 of them in torch-frft; torch-frft at 2048 adds about
+3 minutes on a quiet machine.
 """
 
 from __future__ import annotations

@@ -27,10 +27,11 @@ Implementation (per row, length N):
   convolutions. Their length-2N FFTs are split once more, in even and odd frequency bins
   (the zero-padded half of the input and the dropped half of the output are never
   transformed), so every FFT has length N: per row two inverse FFTs for the half-sample
-  interpolation (one at the bokeh orders k = 0), four forward and two inverse for the
-  convolution, each group one batched call, instead of two length-N and three length-2N
-  FFTs (experiments/bench_frft.py, `baseline`). The sign modulations of the centred DFT,
-  the chirps, the bin twiddles and the output factor are folded into O(N) tables;
+  interpolation (one batched call at the bokeh orders k = 0), four forward and two
+  inverse for the convolution (one batched call each), instead of two length-N and three
+  length-2N FFTs (experiments/bench_frft.py, `baseline`). The sign modulations of the
+  centred DFT, the chirps, the bin twiddles and the output factor are folded into O(N)
+  tables;
 * on XLA:CPU an FFT or a fused loop runs on one core: with `devices` the rows are shared
   out over host devices (`jaxbokeh.use_cpu_cores`), in blocks of the same shape as on one
   device, so the result does not depend on the number of devices (bitwise). Opt-in: on
