@@ -232,8 +232,8 @@ def _per_block(n: int, block_elems: int | None) -> int:
     XLA:CPU than the whole array at once, where page faults and memory traffic of fresh
     16-64 MB buffers dominate the FFTs.
     `python experiments/bench_frft.py configs/experiments/bench_frft_blocks.yaml`
-    (1 to 64 rows per block; `frft(..., block_elems=)`): 8192 samples is within noise of
-    the best at N = 512 to 2048.
+    (1 to 64 rows per block; `frft(..., block_elems=)`): 4096-8192 samples were the best
+    at N = 512 to 2048 (one run, sequential, on the loaded 2-core machine).
     """
     return max(1, (BLOCK_ELEMS if block_elems is None else block_elems) // n)
 
