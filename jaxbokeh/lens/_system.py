@@ -97,6 +97,9 @@ class LensSystem(eqx.Module):
     name: str = eqx.field(static=True, default="lens")
     labels: tuple[str, ...] = eqx.field(static=True, default=())
     tuned: bool = eqx.field(static=True, default=False)
+    # the distinct per-surface counts of a tuned lens, ascending (static: `trace` compiles one
+    # solver branch per count; empty: every count 1..MAX_TUNED_ITERATIONS)
+    tuned_counts: tuple[int, ...] = eqx.field(static=True, default=())
 
     @property
     def num_surfaces(self) -> int:

@@ -71,9 +71,10 @@ def _hit(o, d, surf: SurfaceParams, solvers, tol, hit_options, live=None):
 
     if len(solvers) == 1:
         iterative = with_solver(solvers[0])
-    else:  # per-surface iteration counts: solvers[j] runs j + 1 iterations
+    else:  # per-surface iteration counts: the branch of the surface's count (ascending
+        # counts; a count between two runs the larger)
         branches = [with_solver(s) for s in solvers]
-        index = jnp.clip(surf.iterations - 1, 0, len(solvers) - 1)
+        index = sum((surf.iterations > s.iterations).astype(jnp.int32) for s in solvers[:-1])
         iterative = lambda _: jax.lax.switch(index, branches, None)  # noqa: E731
     return jax.lax.cond(surf.aspheric, iterative, closed_form, None)
 
@@ -344,7 +345,8 @@ def trace(
     dtype = rays.origins.dtype
     lens = lens.astype(dtype)
     if solver is None and lens.tuned:  # per-surface counts chosen for a tolerance
-        solvers = tuple(FalsePosition(k) for k in range(1, MAX_TUNED_ITERATIONS + 1))
+        counts = lens.tuned_counts or tuple(range(1, MAX_TUNED_ITERATIONS + 1))
+        solvers = tuple(FalsePosition(k) for k in counts)  # one branch per count used
     else:
         if solver is None:
             solver = DEFAULT_SOLVER.get(jnp.dtype(dtype), DEFAULT_SOLVER[jnp.dtype(jnp.float32)])

@@ -133,7 +133,9 @@ def apply_tuning(lens: LensSystem, report: TuneReport) -> LensSystem:
         (jnp.asarray(iterations, jnp.int32), jnp.asarray(asph & ~as_conic),
          jnp.asarray(tolerances, dtype)),
     )  # fmt: skip
-    return dataclasses.replace(tuned, tuned=True)  # a static field: a new Module
+    counts = tuple(sorted({int(k) for k in iterations if k > 0})) or (1,)
+    # static fields: a new Module
+    return dataclasses.replace(tuned, tuned=True, tuned_counts=counts)
 
 
 def _sample_rays(lens: LensSystem, fields, grid: int, wavelength_nm: float, aim_dtype) -> Rays:
