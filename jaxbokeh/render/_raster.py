@@ -222,7 +222,7 @@ def _fits(tri, k):
 
 def _footprint(tri, energy, k, limits):
     """Pixel values of triangles (3, 2, T) (pixel coordinates) with energies (T,) on their
-    k x k footprints: (origin (T, 2) as (row, column), values (T, k, k))."""
+    k x k footprints: (origin (T, 2) as (row, column), values[row][column], each (T,))."""
     dtype = tri.dtype
     eps = jnp.finfo(dtype).eps
     lo, hi = _box(tri)
@@ -245,18 +245,24 @@ def _footprint(tri, energy, k, limits):
     fy = _interval_fraction(lo[1] - origin[1], hi[1] - origin[1], k)
     rest = energy * (1 - share)
     values = [[exact * cov[r][c] + rest * fy[r] * fx[c] for c in range(k)] for r in range(k)]
-    values = jnp.stack([jnp.stack(row, -1) for row in values], -2)
     return jnp.stack([origin[1], origin[0]], -1).astype(jnp.int32), values
 
 
 def _scatter(image, origin, values, pad):
-    """Add values (T, k, k) at the (row, column) origins (T, 2) of an image padded by pad."""
+    """Add values[r][c] (T,) at pixels origin + (r, c) (origin (T, 2) as (row, column)) of
+    an image padded by pad: one scatter of T scalars per footprint pixel, each fed by its
+    own (T,) array (a stacked (T, k, k) input would be fused and recomputed per element)."""
     dims = jax.lax.ScatterDimensionNumbers(
-        update_window_dims=(1, 2), inserted_window_dims=(), scatter_dims_to_operand_dims=(0, 1)
+        update_window_dims=(), inserted_window_dims=(0, 1), scatter_dims_to_operand_dims=(0, 1)
     )
-    return jax.lax.scatter_add(
-        image, origin + pad, values, dims, mode=jax.lax.GatherScatterMode.PROMISE_IN_BOUNDS
-    )
+    base = origin + pad
+    for r, row in enumerate(values):
+        for c, x in enumerate(row):
+            at = base + jnp.asarray([r, c], base.dtype)
+            image = jax.lax.scatter_add(
+                image, at, x, dims, mode=jax.lax.GatherScatterMode.PROMISE_IN_BOUNDS
+            )
+    return image
 
 
 def _sub_triangle(tri, index, s):
@@ -367,9 +373,20 @@ def rasterize(
     """
     # as an array, not a static Python float: no recompilation for every new grid
     cell_area = jnp.asarray(cell_area)
+    positions, weights, valid = (_on_one_device(a) for a in (positions, weights, valid))
     return _rasterize(
         positions, weights, valid, sensor, cell_area, footprint, max_subdivision, chunk
     )
+
+
+def _on_one_device(x):
+    """A concrete array sharded over several devices (a trace's output), gathered onto the
+    first of them: the raster is one program, and partitioned by sharding propagation it
+    ran 2x slower (and the same program gives the same bits whatever the device count)."""
+    if not isinstance(x, jax.Array) or isinstance(x, jax.core.Tracer):
+        return x
+    devices = x.sharding.device_set
+    return jax.device_put(x, min(devices, key=lambda d: d.id)) if len(devices) > 1 else x
 
 
 def _pad_rows(pix, weights, valid, area, rows):
