@@ -385,6 +385,7 @@ def _cmd_trace(args) -> int:
     _compile_cache(args.compile_cache)
     if args.x64:
         jax.config.update("jax_enable_x64", True)
+    import equinox as eqx
     import jax.numpy as jnp
     import numpy as np
 
@@ -412,7 +413,10 @@ def _cmd_trace(args) -> int:
     if args.rays is not None:
         rays = Rays(o, d, args.wavelength_nm, dtype=dtype)
     else:
-        rays = collimated_grid(lens, args.grid, args.field_deg, args.wavelength_nm, dtype=dtype)
+        # one compiled program instead of ~100 eager ones (each compiled on first use: 8 s
+        # of a loaded 2-core machine's start-up); origins within a few ulps of the eager grid
+        grid = eqx.filter_jit(collimated_grid)
+        rays = grid(lens, args.grid, args.field_deg, args.wavelength_nm, dtype=dtype)
     solver = None  # the tracer's per-dtype default
     name = "illinois" if args.illinois else args.solver
     if args.iterations is not None or name is not None:
