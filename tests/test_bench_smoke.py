@@ -26,6 +26,8 @@ ENTRY = [s for s in SCRIPTS if "common.start(" in (EXPERIMENTS / f"{s}.py").read
 # entry points without a smoke run, and why
 NO_SMOKE = {"compare_renders": "renders every bokeh config at two commits (a git worktree)"}
 SMOKED = [s for s in ENTRY if s not in NO_SMOKE]
+# smoke runs with their own test below (checking their outputs): not run a second time
+OWN_TEST = {"bench_trace", "solver_pareto", "bench_cli", "bench_raster", "bench_scale"}
 
 
 def _experiment(name: str, config: pathlib.Path, out: pathlib.Path, timeout=600):
@@ -38,6 +40,9 @@ def _experiment(name: str, config: pathlib.Path, out: pathlib.Path, timeout=600)
 
 
 def test_every_script_has_a_config_and_a_smoke_config():
+    assert OWN_TEST <= set(SMOKED)
+    for name in OWN_TEST:  # each is smoked by a test of its own
+        assert f"def test_{name}_smoke(" in pathlib.Path(__file__).read_text(), name
     assert {"bench_trace", "solver_pareto", "solver_stress"} <= set(ENTRY)
     for name in ENTRY:
         assert (ROOT / "configs" / "experiments" / f"{name}.yaml").is_file(), name
@@ -96,7 +101,7 @@ def test_bench_cli_smoke(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", SMOKED)
+@pytest.mark.parametrize("name", [s for s in SMOKED if s not in OWN_TEST])
 def test_every_script_runs_its_smoke_config(name, tmp_path):
     _experiment(name, SMOKE / f"{name}.yaml", tmp_path)
     assert any(tmp_path.iterdir()), f"{name} wrote nothing"
