@@ -98,8 +98,6 @@ def _baseline_frft2(commit):
 
     import jax.numpy as jnp
 
-    from jaxbokeh.fourier._grid import table_dtype
-
     path = "jaxbokeh/fourier/_chirp.py"
     got = subprocess.run(["git", "-C", str(common.ROOT), "show", f"{commit}:{path}"],
                          capture_output=True, text=True)  # fmt: skip
@@ -110,8 +108,10 @@ def _baseline_frft2(commit):
     exec(compile(got.stdout, f"{commit}:{path}", "exec"), mod.__dict__)
 
     def frft2(x, a):
-        a = jnp.asarray(a)
-        a = a.astype(table_dtype(x.dtype, a.dtype))
+        a = jnp.asarray(a)  # tables in the wider of the data's real dtype and the order's
+        real = jnp.real(jnp.zeros((), x.dtype)).dtype
+        floating = jnp.issubdtype(a.dtype, jnp.floating)
+        a = a.astype(max(real, a.dtype, key=lambda d: d.itemsize) if floating else real)
         out = jnp.swapaxes(mod.chirp_frft(x, a), -1, -2)
         return jnp.swapaxes(mod.chirp_frft(out, a), -1, -2)
 
