@@ -18,15 +18,17 @@ from __future__ import annotations
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
-from jaxbokeh._arrays import safe_div
 from jaxbokeh.glass._numpy_index import (  # defined without JAX (for `jaxbokeh info`)
     C_LINE_NM,
     D_LINE_NM,
     F_LINE_NM,
     G_LINE_NM,
-    NORMAL_LINE,
+    NORMAL_LINE,  # noqa: F401  (re-exported by jaxbokeh.glass)
     NUM_COEFFICIENTS,
     POWERS,
+    inv2,
+    ndvd_terms,
+    sellmeier_index,
 )
 
 __all__ = [
@@ -79,22 +81,7 @@ def coefficient_index(coefficients: Float[ArrayLike, "... 15"], wavelength_nm) -
     """
     c = jnp.asarray(coefficients)
     x = (jnp.asarray(wavelength_nm, c.dtype) * 1e-3) ** 2
-    a, b, cc, d = c[..., 0], c[..., 1:4], c[..., 4:7], c[..., 7:]
-    xe = x[..., None]
-    den = xe - cc
-    den = jnp.where(den == 0, 1, den)  # a pole sits outside every formula's range
-    sell = jnp.sum(b * xe / den, axis=-1)
-    ix = 1 / x
-    px = jnp.stack([x * x, x, ix, ix * ix, ix**3, ix**4, ix**5, ix**6], axis=-1)
-    n2 = a + sell + jnp.sum(d * px, axis=-1)
-    return jnp.sqrt(jnp.maximum(n2, 1e-6))
-
-
-# NORMAL_LINE: the catalogs' P_gF normal line (defined, with the lines, in `_numpy_index`)
-
-
-def _inv2(wavelength_nm):
-    return (1e3 / wavelength_nm) ** 2  # 1/um^2
+    return sellmeier_index(c, x, jnp)
 
 
 def ndvd_coefficients(nd, vd):
@@ -105,19 +92,7 @@ def ndvd_coefficients(nd, vd):
     catalogs' normal line (`NORMAL_LINE`). vd = inf is non-dispersive (B = C = 0, n = n_d).
     """
     nd = jnp.asarray(nd)
-    vd = jnp.asarray(vd, nd.dtype)
-    finite = jnp.isfinite(vd)
-    inv_v = safe_div(1, vd, finite)
-    dfc = (nd - 1) * inv_v  # n_F - n_C
-    a, b = NORMAL_LINE
-    dgf = a * dfc + b * jnp.where(finite, nd - 1, 0)  # P_gF (n_F - n_C) = (a + b V_d) (n_F - n_C)
-    f2, c2, g2, d2 = (_inv2(w) for w in (F_LINE_NM, C_LINE_NM, G_LINE_NM, D_LINE_NM))
-    # [f2 - c2, f2^2 - c2^2; g2 - f2, g2^2 - f2^2] [B; C] = [dfc; dgf]
-    m11, m12, m21, m22 = f2 - c2, f2 * f2 - c2 * c2, g2 - f2, g2 * g2 - f2 * f2
-    det = m11 * m22 - m12 * m21
-    bb = (m22 * dfc - m12 * dgf) / det
-    cc = (m11 * dgf - m21 * dfc) / det
-    return nd - bb * d2 - cc * d2 * d2, bb, cc
+    return ndvd_terms(nd, jnp.asarray(vd, nd.dtype), jnp)
 
 
 def ndvd_index(nd, vd, wavelength_nm) -> Array:
@@ -130,5 +105,5 @@ def ndvd_index(nd, vd, wavelength_nm) -> Array:
     (experiments/glass_models.py, figures/glass_models.md).
     """
     a, b, c = ndvd_coefficients(nd, vd)
-    w = _inv2(jnp.asarray(wavelength_nm, jnp.result_type(a)))
+    w = inv2(jnp.asarray(wavelength_nm, jnp.result_type(a)))
     return a + b * w + c * w * w
