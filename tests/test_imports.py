@@ -39,6 +39,7 @@ FLOORS = (
     "render",
     "fourier",
     "scene",
+    "fitting",
     "io",
     "cli",
     "study",  # imported by experiments/ and tests/ only
