@@ -8,6 +8,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+import jaxbokeh.io as jbio
 from jaxbokeh.io._image import (
     ImageError,
     auto_exposure,
@@ -140,3 +141,21 @@ def test_aperture_texture_out_of_range(tmp_path):
     write_exr(tmp_path / "hot.exr", a)
     with pytest.raises(ImageError, match=r"hot\.exr: .*\[0, 1\].*row 1, column 2: 1\.5"):
         load_aperture_texture(tmp_path / "hot.exr", 1.0)
+
+
+def test_jpeg_codes_round_trip_is_lossy_but_close_and_quality_is_checked(tmp_path):
+    rng = np.random.default_rng(0)
+    yy, xx = np.mgrid[:64, :64]
+    codes = np.clip(128 + 60 * np.sin(xx / 5.0) + rng.normal(0, 3, (64, 64)), 0, 255)
+    codes = codes.astype(np.uint8)
+    jbio.write_jpeg_codes(tmp_path / "q85.jpg", codes, quality=85)
+    jbio.write_jpeg_codes(tmp_path / "q20.jpg", codes, quality=20)
+    back85 = jbio.read_image(tmp_path / "q85.jpg") * 255
+    back20 = jbio.read_image(tmp_path / "q20.jpg") * 255
+    err85, err20 = np.abs(back85 - codes).mean(), np.abs(back20 - codes).mean()
+    assert back85.shape == codes.shape
+    assert 0 < err85 < 4 < err20  # lossy, and quality sets how much
+    with pytest.raises(ValueError, match="quality"):
+        jbio.write_jpeg_codes(tmp_path / "bad.jpg", codes, quality=0)
+    with pytest.raises(ValueError, match="uint8"):
+        jbio.write_jpeg_codes(tmp_path / "bad.jpg", codes.astype(np.float32))

@@ -39,6 +39,7 @@ if TYPE_CHECKING:
         to_grayscale,
         tonemap,
         write_exr,
+        write_jpeg_codes,
         write_png,
     )
     from jaxbokeh.io._lens_io import RaysFileError, load_lens, load_rays
@@ -114,6 +115,7 @@ __all__ = [
     "load_aperture_texture",
     "load_dust_image",
     "read_image",
+    "write_jpeg_codes",
     "read_transmission",
     "to_grayscale",
     "tonemap",

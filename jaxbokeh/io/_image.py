@@ -160,6 +160,22 @@ def write_png_codes(path: str | os.PathLike, codes: np.ndarray) -> None:
     _write(path, codes, "uint8" if codes.dtype == np.uint8 else "uint16", {})
 
 
+def write_jpeg_codes(path: str | os.PathLike, codes: np.ndarray, *, quality: int = 85) -> None:
+    """Write uint8 codes ((H, W) or (H, W, C), C = 1 or 3) as a JPEG of `quality` (1-100:
+    OpenImageIO's "jpeg:Q" compression), atomically (as `write_exr`). Lossy: read it back
+    with `read_image` to see what a camera's JPEG engine leaves."""
+    if isinstance(quality, bool) or not isinstance(quality, int) or not 1 <= quality <= 100:
+        raise ValueError(f"quality must be an integer in [1, 100], got {quality!r}")
+    codes = np.asarray(codes)
+    if codes.dtype != np.uint8:
+        raise ValueError(f"JPEG codes must be uint8, got {codes.dtype}")
+    if codes.ndim == 2:
+        codes = codes[..., None]
+    if codes.ndim != 3 or codes.shape[2] not in (1, 3):
+        raise ValueError(f"JPEG codes must be (H, W), (H, W, 1) or (H, W, 3), got {codes.shape}")
+    _write(path, codes, "uint8", {"compression": f"jpeg:{quality}"})
+
+
 def _write(path, pixels: np.ndarray, fmt: str, attributes: dict) -> None:
     from jaxbokeh.io._outputs import atomic_paths
 
