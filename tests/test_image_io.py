@@ -154,7 +154,8 @@ def test_jpeg_codes_round_trip_is_lossy_but_close_and_quality_is_checked(tmp_pat
     back20 = jbio.read_image(tmp_path / "q20.jpg") * 255
     err85, err20 = np.abs(back85 - codes).mean(), np.abs(back20 - codes).mean()
     assert back85.shape == codes.shape
-    assert 0 < err85 < 4 < err20  # lossy, and quality sets how much
+    assert 0 < err85 < 0.8 * err20  # lossy, and quality sets how much
+    assert err85 < 3
     with pytest.raises(ValueError, match="quality"):
         jbio.write_jpeg_codes(tmp_path / "bad.jpg", codes, quality=0)
     with pytest.raises(ValueError, match="uint8"):
