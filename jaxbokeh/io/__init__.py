@@ -1,12 +1,13 @@
 """Reading and writing formats: prescriptions, Zemax files, lenses, rays, render configs and
-scenes (`load_scene`), image files (OpenImageIO) and render outputs (`write_render`); the
+scenes (`load_scene`), fit configs (`load_fit_config`, `load_fit_scene`), image files (OpenImageIO) and render outputs (`write_render`); the
 bounded YAML reader (`read_yaml`), the vendor glass catalogs (`find_glass`), lens drawings
 (matplotlib, `lens_figure`) and the checks and atomic writes of output files (`atomic_paths`,
 `strict_json`).
 
 May import: jaxbokeh._arrays, jaxbokeh.glass, jaxbokeh.surfaces, jaxbokeh.solvers, jaxbokeh.lens,
-jaxbokeh.trace, jaxbokeh.grinder, jaxbokeh.render, jaxbokeh.fourier, jaxbokeh.scene (and jax,
-equinox, jaxtyping, numpy, yaml, matplotlib, OpenImageIO, refractiveindex). It reads and writes
+jaxbokeh.trace, jaxbokeh.grinder, jaxbokeh.render, jaxbokeh.fourier, jaxbokeh.scene,
+jaxbokeh.fitting (and jax, equinox, jaxtyping, numpy, yaml, matplotlib, OpenImageIO,
+refractiveindex). It reads and writes
 formats only: what it reads becomes a Scene or a lens, and no numerics live here.
 
 Names are imported on first use (`jaxbokeh._lazy`): reading a prescription starts no JAX.
@@ -19,6 +20,14 @@ from jaxbokeh._lazy import attach
 if TYPE_CHECKING:
     from jaxbokeh.io._cache import cache_dir, cache_key, load_cached, save_cached
     from jaxbokeh.io._errors import InputError, OutputError, show_value
+    from jaxbokeh.io._fit_config import (
+        FitConfig,
+        FitConfigError,
+        FitTarget,
+        load_fit_config,
+        load_fit_scene,
+        read_image_metadata,
+    )
     from jaxbokeh.io._glass_catalog import (
         VENDORS,
         CatalogGlass,
@@ -109,6 +118,12 @@ __all__ = [
     "check_output_dir",
     "check_output_file",
     "strict_json",
+    "FitConfig",
+    "FitConfigError",
+    "FitTarget",
+    "load_fit_config",
+    "load_fit_scene",
+    "read_image_metadata",
     "GlassWarning",
     "ImageError",
     "auto_exposure",
