@@ -6,6 +6,25 @@ May import: jaxbokeh._arrays, jaxbokeh.grinder, jaxbokeh.render, jaxbokeh.fourie
 jaxbokeh.scene (and jax, equinox, jaxtyping, numpy, optimistix, lineax, jaxopt, skimage).
 """
 
+from jaxbokeh.fitting._noise import (
+    DEFAULT_GAIN,
+    NoiseEstimate,
+    decode_target,
+    estimate_noise,
+    noise_sigma,
+    saturation_mask,
+)
+from jaxbokeh.fitting._observation import (
+    Observation,
+    bin_image,
+    decode_response,
+    encode_response,
+    gaussian_blur,
+    observe,
+    resample,
+    srgb_decode,
+    srgb_encode,
+)
 from jaxbokeh.fitting._spec import (
     FIT,
     NUISANCE,
@@ -19,6 +38,7 @@ from jaxbokeh.fitting._spec import (
 )
 
 __all__ = [
+    "DEFAULT_GAIN",
     "FIT",
     "NUISANCE",
     "RESPONSES",
@@ -27,5 +47,19 @@ __all__ = [
     "FitSpec",
     "FreeParameter",
     "ObservationSpec",
+    "NoiseEstimate",
+    "Observation",
     "Stage",
+    "bin_image",
+    "decode_response",
+    "decode_target",
+    "encode_response",
+    "estimate_noise",
+    "gaussian_blur",
+    "noise_sigma",
+    "observe",
+    "resample",
+    "saturation_mask",
+    "srgb_decode",
+    "srgb_encode",
 ]
