@@ -6,6 +6,7 @@ jaxbokeh trace LENS (--rays RAYS | --grid N [--field-deg F]) --out OUT.npz [--x6
                [--wavelength-nm 587.56] [--focus] [--solver NAME] [--iterations K]
 jaxbokeh draw LENS -o FILE.png [--fields 0,10,20] [--rays N] [--x64] [--focus paraxial]
 jaxbokeh render [CONFIG.yaml] [--out DIR] [--rays N] [--x64]
+jaxbokeh fit CONFIG.yaml [--out DIR] [--target FILE] [--max-steps N] [--x64]
 """
 
 from __future__ import annotations
@@ -705,6 +706,9 @@ def _parser() -> argparse.ArgumentParser:
     from jaxbokeh._cli_render import add_render_parser
 
     add_render_parser(sub)
+    from jaxbokeh._cli_fit import add_fit_parser
+
+    add_fit_parser(sub)
     return p
 
 

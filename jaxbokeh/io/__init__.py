@@ -1,5 +1,6 @@
 """Reading and writing formats: prescriptions, Zemax files, lenses, rays, render configs and
-scenes (`load_scene`), fit configs (`load_fit_config`, `load_fit_scene`), image files (OpenImageIO) and render outputs (`write_render`); the
+scenes (`load_scene`), fit configs (`load_fit_config`, `load_fit_scene`) and fit outputs
+(`write_fit_outputs`), image files (OpenImageIO) and render outputs (`write_render`); the
 bounded YAML reader (`read_yaml`), the vendor glass catalogs (`find_glass`), lens drawings
 (matplotlib, `lens_figure`) and the checks and atomic writes of output files (`atomic_paths`,
 `strict_json`).
@@ -21,12 +22,22 @@ if TYPE_CHECKING:
     from jaxbokeh.io._cache import cache_dir, cache_key, load_cached, save_cached
     from jaxbokeh.io._errors import InputError, OutputError, show_value
     from jaxbokeh.io._fit_config import (
+        MAX_STEPS_MAX,
         FitConfig,
         FitConfigError,
         FitTarget,
         load_fit_config,
         load_fit_scene,
         read_image_metadata,
+    )
+    from jaxbokeh.io._fit_outputs import (
+        FIT_OUTPUTS,
+        fit_figure,
+        fit_output_paths,
+        loss_figure,
+        params_mapping,
+        radial_profile,
+        write_fit_outputs,
     )
     from jaxbokeh.io._glass_catalog import (
         VENDORS,
@@ -124,6 +135,14 @@ __all__ = [
     "load_fit_config",
     "load_fit_scene",
     "read_image_metadata",
+    "MAX_STEPS_MAX",
+    "FIT_OUTPUTS",
+    "fit_figure",
+    "fit_output_paths",
+    "loss_figure",
+    "params_mapping",
+    "radial_profile",
+    "write_fit_outputs",
     "GlassWarning",
     "ImageError",
     "auto_exposure",

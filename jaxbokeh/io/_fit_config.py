@@ -101,6 +101,7 @@ from jaxbokeh.io._yaml import YamlError, read_yaml
 
 __all__ = [
     "FIT_KEYS",
+    "MAX_STEPS_MAX",
     "FitConfig",
     "FitConfigError",
     "FitTarget",
@@ -725,6 +726,13 @@ def load_fit_scene(config: FitConfig, dtype=None):
     for i, p in enumerate(config.spec.free):
         if p.path not in NUISANCE:
             _path_problem(c, f"free[{i}].path", p.path, valid, leaves, element=True)
+    t = config.target
+    if t.pitch_mm is None and tuple(t.pixels.shape) != tuple(scene.sensor.shape):
+        h, w = t.pixels.shape
+        c.bad("target.file", str(t.file), f"{w} x {h} px (after the crop) but the render's "
+              f"sensor is {scene.sensor.shape[1]} x {scene.sensor.shape[0]} px: without "
+              f"target.pixel_pitch_um the target grid is the sensor grid (crop the target, "
+              f"or give pixel_pitch_um and center_px)")  # fmt: skip
     if c.problems:
         raise FitConfigError(c.problems)
     if config.defocus_sign == -1:
