@@ -35,6 +35,7 @@ if TYPE_CHECKING:
         rebuild_proxies,
     )
     from jaxbokeh.render import (
+        AnnularAperture,
         CircularAperture,
         PointLight,
         PolygonAperture,
@@ -70,6 +71,7 @@ __getattr__, __dir__ = attach(__name__, __file__)
 __version__ = "0.1.0"
 
 __all__ = [
+    "AnnularAperture",
     "CircularAperture",
     "PointLight",
     "PolygonAperture",

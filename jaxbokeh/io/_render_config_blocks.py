@@ -25,7 +25,7 @@ from jaxbokeh.io._render_config_schema import (
     _GRINDER_DEFAULTS,
     _GRINDER_PARAMS,
     _LIST_MAX,
-    _POLYGON_ONLY,
+    _SHAPE_KEYS,
     _SUB,
     ANGLE_MAX_DEG,
     APERTURE_SHAPES,
@@ -44,6 +44,7 @@ from jaxbokeh.io._render_config_schema import (
     RAYS_MIN,
     SENSOR_PIXELS_MAX,
     SOLVER_ITERATIONS_MAX,
+    VANES_MAX,
     ApertureConfig,
     FocusConfig,
     FrftConfig,
@@ -131,6 +132,24 @@ def _polygon(c: _Check, a):
     return dict(blades=blades, rotation_deg=rotation, blade_curvature=curvature)
 
 
+def _annulus(c: _Check, a, radius):
+    """The annulus keys: obstruction in [0, 1), vanes 0..VANES_MAX, vane width in mm
+    (narrower than the pupil's diameter where the radius is given), rotation."""
+    eps = _within(c, "aperture.obstruction", a.get("obstruction", 0.0), 0.0, 1.0, open_hi=True,
+                  limit="inner / outer radius")  # fmt: skip
+    vanes = _within(c, "aperture.vanes", a.get("vanes", 0), 0, VANES_MAX, integer=True,
+                    limit="VANES_MAX")  # fmt: skip
+    width = _within(c, "aperture.vane_width_mm", a.get("vane_width_mm", 0.0), 0.0,
+                    LENGTH_MAX_MM, unit="mm", limit="LENGTH_MAX_MM")  # fmt: skip
+    if width is not None and radius is not None and width >= 2 * radius:
+        width = c.bad("aperture.vane_width_mm", width,
+                      f"the vanes would cover the pupil (aperture.radius_mm {radius:g}: "
+                      f"expected vane_width_mm < {2 * radius:g})")  # fmt: skip
+    rotation = _within(c, "aperture.rotation_deg", a.get("rotation_deg", 0.0), -ANGLE_MAX_DEG,
+                       ANGLE_MAX_DEG, unit="degrees")  # fmt: skip
+    return dict(obstruction=eps, vanes=vanes, vane_width_mm=width, rotation_deg=rotation)
+
+
 def _aperture(c: _Check, raw):
     a = _block(c, raw, "aperture")
     if a is None:
@@ -140,13 +159,12 @@ def _aperture(c: _Check, raw):
         "aperture.shape",
         a.get("shape", "circle"),
         APERTURE_SHAPES,
-        f"expected {', '.join(APERTURE_SHAPES[:-1])} or {APERTURE_SHAPES[-1]}",
+        "expected circle, polygon or texture (or annulus: a telescope pupil)",
     )
     if shape is not None:  # keys of another shape: only when the shape is known
-        for key in (*_POLYGON_ONLY, "file"):
-            wants = "texture" if key == "file" else "polygon"
-            if key in a and shape != wants:
-                c.bad(f"aperture.{key}", a[key], f"only used with shape: {wants} "
+        for key, wants in _SHAPE_KEYS.items():
+            if key in a and shape not in wants:
+                c.bad(f"aperture.{key}", a[key], f"only used with shape: {' or '.join(wants)} "
                                                  f"(shape is {shape})")  # fmt: skip
     radius = a.get("radius_mm")
     if radius is not None:
@@ -154,10 +172,14 @@ def _aperture(c: _Check, raw):
                          unit="mm", limit="LENGTH_MAX_MM")  # fmt: skip
     softness = _within(c, "aperture.softness_mm", a.get("softness_mm", 0.0), 0.0,
                        LENGTH_MAX_MM, unit="mm", limit="LENGTH_MAX_MM")  # fmt: skip
-    polygon = _polygon(c, a) if shape == "polygon" else dict.fromkeys(_POLYGON_ONLY)
+    keys = dict.fromkeys(k for k in _SHAPE_KEYS if k != "file")
+    if shape == "polygon":
+        keys |= _polygon(c, a)
+    elif shape == "annulus":
+        keys |= _annulus(c, a, radius)
     file = _resolve(c, "aperture.file", a.get("file")) if shape == "texture" else None
     return ApertureConfig(shape=shape, radius_mm=radius, softness_mm=softness, file=file,
-                          **polygon)  # fmt: skip
+                          **keys)  # fmt: skip
 
 
 def _rays(c: _Check, raw, override):

@@ -8,7 +8,10 @@ A render config (YAML) is what `jaxbokeh render CONFIG.yaml` draws:
     focus: {object_distance_mm: 2000.0, defocus_mm: 0.0, method: paraxial}
     light: {field_deg: 0.0, distance_mm: .inf, azimuth_deg: 90.0}   # or position_mm: [x, y, z]
     aperture: {shape: polygon, blades: 6, rotation_deg: 0.0, blade_curvature: 0.0,
-               radius_mm: null, softness_mm: 0.0}   # circle | polygon | texture (file: ...)
+               radius_mm: null, softness_mm: 0.0}   # circle | polygon | annulus | texture
+                                      # (file: ...); annulus: a telescope pupil,
+                                      # {shape: annulus, obstruction: 0.4, vanes: 4,
+                                      #  vane_width_mm: 0.5, rotation_deg: 0.0}
     sensor: {pixels: 512, size_mm: null, centre_mm: null}   # null: around the probed spot
                                       # (or pitch_mm: the pixel pitch, not with size_mm)
     rays: 512                         # entrance grid side (rays^2 rays)
@@ -64,6 +67,7 @@ __all__ = [
 # sizes (they set memory and time)
 SENSOR_PIXELS_MAX = 8192  # sensor side in pixels
 BLADES_MIN, BLADES_MAX = 3, 64  # polygon iris blades
+VANES_MAX = 64  # spider vanes of an annulus (0 to this)
 FRFT_PAD_MAX = 8  # FrFT zero padding factor
 FRFT_SIZE_MAX = 8192  # FrFT array side: sensor pixels x pad
 GRINDER_RESOLUTION_MIN, GRINDER_RESOLUTION_MAX = 16, 4096  # normal-map side per surface
@@ -83,6 +87,7 @@ RENDER_LIMITS = {
     "rays": (RAYS_MIN, RAYS_MAX),
     "sensor.pixels": (1, SENSOR_PIXELS_MAX),
     "aperture.blades": (BLADES_MIN, BLADES_MAX),
+    "aperture.vanes": (0, VANES_MAX),
     "frft.pad": (1, FRFT_PAD_MAX),
     "sensor.pixels x frft.pad": (1, FRFT_SIZE_MAX),
     "grinder.resolution": (GRINDER_RESOLUTION_MIN, GRINDER_RESOLUTION_MAX),
@@ -99,8 +104,18 @@ RENDER_LIMITS = {
 GRINDER_LIMITS = PARAM_LIMITS
 _LIST_MAX = 64  # entries of a list parameter (ring_profile, jitter_*, grinder.surfaces)
 
-APERTURE_SHAPES = ("circle", "polygon", "texture")
+APERTURE_SHAPES = ("circle", "polygon", "annulus", "texture")
 FOCUS_METHODS = ("paraxial", "rms")  # jaxbokeh.trace.focus(method=...)
+# the aperture keys that only some shapes use (None in the config of the others)
+_SHAPE_KEYS = {
+    "blades": ("polygon",),
+    "rotation_deg": ("polygon", "annulus"),
+    "blade_curvature": ("polygon",),
+    "obstruction": ("annulus",),
+    "vanes": ("annulus",),
+    "vane_width_mm": ("annulus",),
+    "file": ("texture",),
+}
 _POLYGON_ONLY = ("blades", "rotation_deg", "blade_curvature")
 _PATH_KEYS = (("lens",), ("aperture", "file"), ("grinder", "params", "dust_image"))
 
@@ -143,9 +158,12 @@ class LightConfig:
 
 @dataclasses.dataclass(frozen=True)
 class ApertureConfig:
-    """`aperture:`: shape "circle" | "polygon" | "texture"; radius (mm, None: the lens stop's
-    semi-diameter), edge softness (mm); blades, rotation (degrees) and blade curvature for a
-    polygon (None otherwise); the texture's image file (resolved; None otherwise)."""
+    """`aperture:`: shape "circle" | "polygon" | "annulus" | "texture"; radius (mm, None: the
+    lens stop's semi-diameter), edge softness (mm); blades, rotation (degrees) and blade
+    curvature for a polygon; the texture's image file (resolved); for an annulus (a
+    telescope pupil, `jaxbokeh.render.AnnularAperture`) the obstruction ratio (inner /
+    outer radius, in [0, 1)), the number of spider vanes, their width (mm) and rotation
+    (degrees). Keys another shape does not use are None."""
 
     shape: str
     radius_mm: float | None
@@ -154,6 +172,9 @@ class ApertureConfig:
     rotation_deg: float | None
     blade_curvature: float | None
     file: pathlib.Path | None
+    obstruction: float | None = None
+    vanes: int | None = None
+    vane_width_mm: float | None = None
 
 
 @dataclasses.dataclass(frozen=True)

@@ -14,7 +14,7 @@ import yaml
 
 from jaxbokeh.io._errors import show_value
 from jaxbokeh.io._outputs import atomic_paths, check_output_file
-from jaxbokeh.io._render_config_schema import _POLYGON_ONLY, _SUB, RenderConfig
+from jaxbokeh.io._render_config_schema import _SHAPE_KEYS, _SUB, RenderConfig
 
 __all__ = ["config_mapping", "write_render_config"]
 
@@ -29,6 +29,7 @@ def _block_mapping(block, drop_none=()) -> dict:
 def config_mapping(cfg: RenderConfig) -> dict:
     """The plain mapping that `load_render_config` reads back to `cfg` (but `path`): every
     key written, the defaults too; keys that do not apply (a polygon's blades for a circle,
+    an annulus's vanes for a polygon,
     the field of a positioned light) left out; paths absolute, lists for tuples."""
     out = {
         "name": cfg.name,
@@ -36,7 +37,7 @@ def config_mapping(cfg: RenderConfig) -> dict:
         "wavelength_nm": cfg.wavelength_nm,
         "focus": _block_mapping(cfg.focus),
         "light": _block_mapping(cfg.light, _SUB["light"]),
-        "aperture": _block_mapping(cfg.aperture, (*_POLYGON_ONLY, "file")),
+        "aperture": _block_mapping(cfg.aperture, tuple(_SHAPE_KEYS)),
         "sensor": _block_mapping(cfg.sensor),
         "rays": cfg.rays,
         "png": _block_mapping(cfg.png),

@@ -7,6 +7,7 @@ jaxtyping, numpy).
 from jaxbokeh.render._aperture import (
     AbstractAperture,
     AbstractShapeAperture,
+    AnnularAperture,
     CircularAperture,
     PolygonAperture,
     TextureAperture,
@@ -27,6 +28,7 @@ __all__ = [
     "render_bokeh",
     "AbstractAperture",
     "AbstractShapeAperture",
+    "AnnularAperture",
     "CircularAperture",
     "PolygonAperture",
     "Sensor",

@@ -36,6 +36,7 @@ from jaxbokeh._arrays import as_leaf as _leaf, coords as _coords, safe_div, safe
 __all__ = [
     "AbstractAperture",
     "AbstractShapeAperture",
+    "AnnularAperture",
     "CircularAperture",
     "PolygonAperture",
     "TextureAperture",
@@ -195,6 +196,96 @@ class PolygonAperture(AbstractShapeAperture):
         series = h**3 * k * (2 / 3 + x * x / 5)
         segment = jnp.where(small, series, (alpha - sin_alpha * cos_alpha) / (ks * ks))
         return self.blades * (h * a + segment)
+
+
+def _chord_integral(radius, h):
+    """F(R, h) = integral_{-h}^{h} sqrt(R^2 - p^2) dp = h sqrt(R^2 - h^2) + R^2 asin(h / R):
+    the area of a strip of half-width h from a disc's centre to its rim (h <= R)."""
+    ok = radius > 0
+    rs = jnp.where(ok, radius, 1)
+    u = jnp.clip(h / rs, 0, 1)
+    return jnp.where(ok, rs * rs * (u * _safe_sqrt(1 - u * u) + jnp.arcsin(u)), 0)
+
+
+class AnnularAperture(AbstractShapeAperture):
+    """A telescope pupil: the annulus eps R <= r <= R (central obstruction of ratio
+    eps = `obstruction` = inner / outer radius) crossed by `vanes` spider vanes.
+
+    Vane j is the half-strip of width `vane_width` (mm) from the axis outward along the
+    angle rotation_deg + 360 j / vanes degrees, counter-clockwise from +x (4 vanes at
+    rotation 0: a cross along x and y). With u_j, v_j the components of (x, y) along and
+    across vane j, h = vane_width / 2, the signed distances are (all mm, < 0 inside):
+
+        annulus  d_A = max(r - R, eps R - r)                          (exact)
+        vane j   d_j = |v_j| - h inside the strip's half-plane u_j >= 0, capped by -u_j
+                 inside the strip; sqrt(u_j^2 + max(|v_j| - h, 0)^2) behind it  (exact)
+        pupil    d = max(d_A, -d_1, ..., -d_N)
+
+    d is the exact Euclidean distance to the pupil's edge inside the open pupil (the
+    distance to the boundary of an intersection is the smallest of its parts'), and a
+    lower bound outside near the corners where a vane meets a rim (exact elsewhere): the
+    edge ramp over +-softness/2 is then slightly wider there. Transmission is
+    `edge_ramp(d, softness)`, as for the other shapes; with softness > 0 it is
+    differentiable in radius, obstruction, vane_width, rotation_deg and softness.
+
+    `area()` is exact for the hard edge while the vanes do not overlap inside the
+    annulus (eps R sin(pi / N) >= h for N >= 2 vanes, eps R >= h for one):
+
+        A = pi R^2 (1 - eps^2) - N [F(R, h) - F(eps R, h)],
+        F(a, h) = h sqrt(a^2 - h^2) + a^2 asin(h / a)
+
+    (F(a, h): a centred strip of half-width h crossing the disc of radius a from its
+    centre to its rim; to first order in h the vanes take N 2 h R (1 - eps)).
+    """
+
+    radius: Float[Array, ""]
+    obstruction: Float[Array, ""]
+    vane_width: Float[Array, ""]
+    rotation_deg: Float[Array, ""]
+    softness: Float[Array, ""]
+    vanes: int = eqx.field(static=True)
+
+    def __init__(self, radius, obstruction=0.0, vanes=0, vane_width=0.0, rotation_deg=0.0,
+                 softness=0.0):  # fmt: skip
+        if isinstance(vanes, bool) or not isinstance(vanes, int) or vanes < 0:
+            raise ValueError(f"vanes must be an integer >= 0, got {vanes!r}")
+        self.radius = _leaf(radius)
+        self.obstruction = _leaf(obstruction)
+        self.vanes = vanes
+        self.vane_width = _leaf(vane_width)
+        self.rotation_deg = _leaf(rotation_deg)
+        self.softness = _leaf(softness)
+
+    def signed_distance(self, x, y):
+        x, y, dtype = _coords(x, y)
+        r_out = self.radius.astype(dtype)
+        r_in = self.obstruction.astype(dtype) * r_out
+        r = _safe_sqrt(x * x + y * y)
+        d = jnp.maximum(r - r_out, r_in - r)
+        if self.vanes == 0:
+            return d
+        h = self.vane_width.astype(dtype) / 2
+        theta = jnp.deg2rad(self.rotation_deg.astype(dtype)) + (
+            2 * math.pi / self.vanes) * jnp.arange(self.vanes, dtype=dtype)  # fmt: skip
+        c, s = jnp.cos(theta), jnp.sin(theta)
+        u = x[..., None] * c + y[..., None] * s  # along vane j
+        v = jnp.abs(y[..., None] * c - x[..., None] * s)  # across it
+        across = v - h
+        ahead = jnp.where(across <= 0, jnp.maximum(across, -u), across)
+        behind = _safe_sqrt(u * u + jnp.maximum(across, 0) ** 2)
+        vane = jnp.where(u >= 0, ahead, behind)
+        return jnp.maximum(d, jnp.max(-vane, axis=-1))
+
+    def area(self) -> Float[Array, ""]:
+        """Open area (mm^2) of the hard-edged pupil, in closed form (see the class; exact
+        while the vanes do not overlap inside the annulus)."""
+        r_out = self.radius
+        r_in = self.obstruction.astype(r_out.dtype) * r_out
+        ring = math.pi * (r_out * r_out - r_in * r_in)
+        if self.vanes == 0:
+            return ring
+        h = self.vane_width.astype(r_out.dtype) / 2
+        return ring - self.vanes * (_chord_integral(r_out, h) - _chord_integral(r_in, h))
 
 
 class TextureAperture(AbstractAperture):

@@ -16,6 +16,7 @@ from jaxbokeh.grinder import GrinderParams
 from jaxbokeh.lens import LensSystem, paraxial
 from jaxbokeh.render import (
     AbstractAperture,
+    AnnularAperture,
     CircularAperture,
     PointLight,
     PolygonAperture,
@@ -63,6 +64,11 @@ def _aperture(a, lens: LensSystem, texture) -> AbstractAperture:
         return PolygonAperture(
             radius, blades=a.blades, rotation_deg=a.rotation_deg,
             blade_curvature=a.blade_curvature, softness=a.softness_mm,
+        )  # fmt: skip
+    if a.shape == "annulus":
+        return AnnularAperture(
+            radius, obstruction=a.obstruction, vanes=a.vanes, vane_width=a.vane_width_mm,
+            rotation_deg=a.rotation_deg, softness=a.softness_mm,
         )  # fmt: skip
     if texture is None:
         raise ValueError("aperture.file: a texture aperture needs its image")

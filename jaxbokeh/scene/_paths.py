@@ -4,6 +4,7 @@ the render config, and the config mapping a scene writes back.
     wavelength_nm                      focus.defocus_mm
     light.field_deg, light.azimuth_deg, light.distance_mm (finite), or light.position_mm
     aperture.radius_mm, aperture.softness_mm, aperture.rotation_deg, aperture.blade_curvature
+        (polygon), aperture.obstruction, aperture.vane_width_mm (annulus, with rotation_deg)
     grinder.ring_amplitude, grinder.ring_profile, ... (the float leaves of GrinderParams)
     frft.alpha
     lens.surfaces[i].curvature, .thickness (not the last: that is the focus), .conic and
@@ -31,7 +32,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxbokeh.grinder import GrinderParams
-from jaxbokeh.render import CircularAperture, PolygonAperture, TextureAperture
+from jaxbokeh.render import AnnularAperture, CircularAperture, PolygonAperture, TextureAperture
 
 if TYPE_CHECKING:
     from jaxbokeh.scene._scene import Scene
@@ -47,7 +48,8 @@ class _Entry:
 
 
 _APERTURE = {"radius_mm": "radius", "softness_mm": "softness", "rotation_deg": "rotation_deg",
-             "blade_curvature": "blade_curvature"}  # fmt: skip
+             "blade_curvature": "blade_curvature", "obstruction": "obstruction",
+             "vane_width_mm": "vane_width"}  # fmt: skip
 
 
 def grinder_leaves() -> tuple[str, ...]:
@@ -77,10 +79,12 @@ def _entries(scene: Scene) -> list[_Entry]:
             out.append(_Entry("light.distance_mm", lambda s: s.light.distance_mm))
     ap = scene.aperture
     keys = ["radius_mm"]
-    if isinstance(ap, CircularAperture | PolygonAperture):
+    if isinstance(ap, CircularAperture | PolygonAperture | AnnularAperture):
         keys.append("softness_mm")
     if isinstance(ap, PolygonAperture):
         keys += ["rotation_deg", "blade_curvature"]
+    if isinstance(ap, AnnularAperture):
+        keys += ["obstruction", "vane_width_mm", "rotation_deg"]
     for key in keys:
         out.append(_Entry(f"aperture.{key}", lambda s, a=_APERTURE[key]: getattr(s.aperture, a)))
     if scene.grinder is not None:
@@ -201,11 +205,16 @@ def _aperture(scene: Scene) -> dict:
     if isinstance(ap, TextureAperture):
         return {"shape": "texture", "file": scene.source.aperture_file,
                 "radius_mm": _num(ap.radius)}  # fmt: skip
-    out = {"shape": "circle" if isinstance(ap, CircularAperture) else "polygon",
-           "radius_mm": _num(ap.radius), "softness_mm": _num(ap.softness)}  # fmt: skip
+    shape = {CircularAperture: "circle", PolygonAperture: "polygon",
+             AnnularAperture: "annulus"}[type(ap)]  # fmt: skip
+    out = {"shape": shape, "radius_mm": _num(ap.radius), "softness_mm": _num(ap.softness)}
     if isinstance(ap, PolygonAperture):
         out |= {"blades": ap.blades, "rotation_deg": _num(ap.rotation_deg),
                 "blade_curvature": _num(ap.blade_curvature)}  # fmt: skip
+    if isinstance(ap, AnnularAperture):
+        out |= {"obstruction": _num(ap.obstruction), "vanes": ap.vanes,
+                "vane_width_mm": _num(ap.vane_width),
+                "rotation_deg": _num(ap.rotation_deg)}  # fmt: skip
     return out
 
 
