@@ -501,7 +501,8 @@ def _schedule(c: _Check, value, render, steps, override) -> tuple[Stage, ...]:
         rays = None if render is None else render.rays
         return () if rays is None or steps is None else (Stage(rays=rays, max_steps=steps),)
     if not isinstance(value, list) or not value:
-        return c.bad("schedule", value, "expected a list of stages {rays, bin, max_steps}")
+        c.bad("schedule", value, "expected a list of stages {rays, bin, max_steps}")
+        return ()
     stages = []
     for i, s in enumerate(value):
         key = f"schedule[{i}]"
@@ -549,8 +550,8 @@ def _free(c: _Check, value, sign: int | None) -> tuple[FreeParameter, ...]:
     if value is None:
         return ()
     if not isinstance(value, list) or not value or len(value) > FREE_MAX:
-        return c.bad("free", value, f"expected a list of 1..{FREE_MAX} "
-                                    f"{{path, init, bounds, prior}}")  # fmt: skip
+        c.bad("free", value, f"expected a list of 1..{FREE_MAX} {{path, init, bounds, prior}}")
+        return ()
     out = []
     for i, p in enumerate(value):
         key = f"free[{i}]"
