@@ -6,11 +6,13 @@ read configs and lens files, loop, time, print and write): the root-finder studi
 reference tracer (`jaxbokeh.study.reference_tracer`) and the adapters that feed a
 `Prescription` to the peer tracers (`jaxbokeh.study.optiland_peer`,
 `jaxbokeh.study.rayoptics_peer`; each imports its peer inside its functions, so nothing
-here needs Optiland or ray-optics until it is called).
+here needs Optiland or ray-optics until it is called), and the synthetic photographs of the
+fit-recovery study (`reference_image`: a float64 ray histogram, another path than the
+fitted render; `degrade`: a camera's exposure, noise, saturation, warp and 8-bit codes).
 
 May import: jaxbokeh, jaxbokeh.glass, jaxbokeh.surfaces, jaxbokeh.solvers, jaxbokeh.lens,
 jaxbokeh.trace, jaxbokeh.grinder, jaxbokeh.render, jaxbokeh.fourier, jaxbokeh.scene,
-jaxbokeh.io (and jax, equinox, jaxtyping, numpy, optiland, rayoptics, opticalglass).
+jaxbokeh.io (and jax, equinox, jaxtyping, numpy, scipy, optiland, rayoptics, opticalglass).
 Their public API only, never a private module of one; nothing in jaxbokeh imports it.
 """
 
@@ -41,14 +43,28 @@ from jaxbokeh.study._stress import (
     stress_set,
     stress_surfaces,
 )
+from jaxbokeh.study._targets import (
+    CameraModel,
+    DegradedTarget,
+    TargetTruth,
+    degrade,
+    ray_histogram,
+    reference_image,
+    srgb_codes,
+    warp,
+)
 
 __all__ = [
+    "CameraModel",
+    "DegradedTarget",
     "PARETO_TOLERANCE",
     "STRESS_COUNTS",
     "STRESS_SET_KEYS",
     "ParetoSetup",
+    "TargetTruth",
     "classify",
     "classify_lens",
+    "degrade",
     "dust_image",
     "iteration_histogram",
     "lens_rays",
@@ -58,14 +74,18 @@ __all__ = [
     "pareto_compile",
     "pareto_evaluate",
     "pareto_fronts",
+    "ray_histogram",
     "rayoptics_peer",
+    "reference_image",
     "reference_trace",
     "reference_tracer",
     "references",
     "run_lens",
     "run_local",
     "solver_of",
+    "srgb_codes",
     "stress_set",
     "stress_surfaces",
     "ulp32",
+    "warp",
 ]
