@@ -216,7 +216,7 @@ class AnnularAperture(AbstractShapeAperture):
     rotation 0: a cross along x and y). With u_j, v_j the components of (x, y) along and
     across vane j, h = vane_width / 2, the signed distances are (all mm, < 0 inside):
 
-        annulus  d_A = max(r - R, eps R - r)                          (exact)
+        annulus  d_A = max(r - R, eps R - r)  (r - R for eps = 0)     (exact)
         vane j   d_j = |v_j| - h inside the strip's half-plane u_j >= 0, capped by -u_j
                  inside the strip; sqrt(u_j^2 + max(|v_j| - h, 0)^2) behind it  (exact)
         pupil    d = max(d_A, -d_1, ..., -d_N)
@@ -261,7 +261,8 @@ class AnnularAperture(AbstractShapeAperture):
         r_out = self.radius.astype(dtype)
         r_in = self.obstruction.astype(dtype) * r_out
         r = _safe_sqrt(x * x + y * y)
-        d = jnp.maximum(r - r_out, r_in - r)
+        # no obstruction: no hole edge at the axis (the circle's distance, bit for bit)
+        d = jnp.where(r_in > 0, jnp.maximum(r - r_out, r_in - r), r - r_out)
         if self.vanes == 0:
             return d
         h = self.vane_width.astype(dtype) / 2
