@@ -6,6 +6,8 @@ May import: jaxbokeh._arrays, jaxbokeh.grinder, jaxbokeh.render, jaxbokeh.fourie
 jaxbokeh.scene (and jax, equinox, jaxtyping, numpy, optimistix, lineax, jaxopt, skimage).
 """
 
+from jaxbokeh.fitting._fit import DEGENERATE_RTOL, RANK_RTOL, fit, laplace
+from jaxbokeh.fitting._init import Disc, flux_ratio, image_shift, measure_disc
 from jaxbokeh.fitting._noise import (
     DEFAULT_GAIN,
     NoiseEstimate,
@@ -25,6 +27,7 @@ from jaxbokeh.fitting._observation import (
     srgb_decode,
     srgb_encode,
 )
+from jaxbokeh.fitting._params import non_continuous_paths, resolve
 from jaxbokeh.fitting._spec import (
     FIT,
     NUISANCE,
@@ -39,6 +42,8 @@ from jaxbokeh.fitting._spec import (
 
 __all__ = [
     "DEFAULT_GAIN",
+    "DEGENERATE_RTOL",
+    "Disc",
     "FIT",
     "NUISANCE",
     "RESPONSES",
@@ -49,16 +54,24 @@ __all__ = [
     "ObservationSpec",
     "NoiseEstimate",
     "Observation",
+    "RANK_RTOL",
     "Stage",
     "bin_image",
     "decode_response",
     "decode_target",
     "encode_response",
     "estimate_noise",
+    "fit",
+    "flux_ratio",
+    "image_shift",
+    "laplace",
+    "measure_disc",
+    "non_continuous_paths",
     "gaussian_blur",
     "noise_sigma",
     "observe",
     "resample",
+    "resolve",
     "saturation_mask",
     "srgb_decode",
     "srgb_encode",

@@ -191,7 +191,9 @@ class FitResult:
     at the solution, with the near-null combinations as (eigenvalue, {name: weight});
     model, residual, mask: images on the target grid (target units; residual =
     (target - model) / sigma, 0 where masked); scene: the fitted `Scene`;
-    seconds: wall time; history: per stage, {"rays", "bin", "steps", "loss", "seconds"}."""
+    seconds: wall time; history: per stage, {"rays", "bin", "steps", "loss", "seconds",
+    "reason"}; init: the start value of every fitted name (given, or from the image);
+    noise: the noise model used for the weights (`NoiseEstimate`)."""
 
     values: dict[str, float]
     stderr: dict[str, float]
@@ -213,3 +215,5 @@ class FitResult:
     scene: Any
     seconds: float
     history: tuple[dict[str, Any], ...] = ()
+    init: dict[str, float] = dataclasses.field(default_factory=dict)
+    noise: Any = None
