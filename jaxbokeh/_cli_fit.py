@@ -90,7 +90,7 @@ def _cmd_fit(args) -> int:
     seconds = time.perf_counter() - t0
     write_fit_outputs(out, result, config)
     _print_summary(config, result, seconds, out)
-    return exit_status(result, config)
+    return exit_status(result)
 
 
 def _run(config, scene, progress):
@@ -101,18 +101,12 @@ def _run(config, scene, progress):
                target_centre_px=t.centre_px, progress=progress)  # fmt: skip
 
 
-def exit_status(result, config) -> int:
-    """0 converged; 3 when the steps reached the schedule's limit (all of a start's stages
-    ran to max_steps) or the reason says so; 4 otherwise (diverged, non-finite, failed)."""
+def exit_status(result) -> int:
+    """0 converged; 3 stopped at the iteration limit (reason "max_steps"); 4 otherwise
+    (reason "diverged", or any other failure)."""
     if result.converged:
         return EXIT_CONVERGED
-    reason = str(result.reason).lower()
-    if any(w in reason for w in ("max_steps", "max steps", "iteration limit", "step limit")):
-        return EXIT_STEP_LIMIT
-    limit = sum(s.max_steps for s in config.spec.schedule)
-    if limit and result.steps >= limit and "diverg" not in reason:
-        return EXIT_STEP_LIMIT
-    return EXIT_DIVERGED
+    return EXIT_STEP_LIMIT if str(result.reason) == "max_steps" else EXIT_DIVERGED
 
 
 def _print_summary(config, result, seconds: float, out) -> None:
