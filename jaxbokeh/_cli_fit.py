@@ -78,7 +78,7 @@ def _cmd_fit(args) -> int:
     fit_output_paths(out)  # a writable place, before any work
     scene = load_fit_scene(config, jnp.float64 if args.x64 else jnp.float32)
     t0 = time.perf_counter()
-    bar = None if args.no_progress else _ProgressBar(config.spec.schedule)
+    bar = None if args.no_progress else _ProgressBar(config.spec)
     try:
         result = _run(config, scene, bar)
     except ValueError as e:  # a check of the fit (a shape, a path): one line, naming the config
@@ -125,23 +125,24 @@ def _print_summary(config, result, seconds: float, out) -> None:
 
 
 class _ProgressBar:
-    """A progress callback for `fit`: one updating line on stderr per stage (stage, step of
-    the stage's limit, loss, step norm, elapsed time)."""
+    """A progress callback for `fit`: one updating line on stderr per stage (the start of a
+    multi-start fit, the stage, the step of the stage's limit, loss, step norm, time)."""
 
-    def __init__(self, stages):
-        self.stages = stages
-        self.stage = None
+    def __init__(self, spec):
+        self.stages, self.starts = spec.schedule, spec.starts
+        self.where = None
         self.t0 = time.perf_counter()
 
     def __call__(self, info: dict) -> None:
-        stage = int(info.get("stage", 0))
-        if self.stage is not None and stage != self.stage:
+        stage, start = int(info.get("stage", 0)), int(info.get("start", 0))
+        if self.where is not None and (start, stage) != self.where:
             sys.stderr.write("\n")
-        self.stage = stage
+        self.where = (start, stage)
         n = len(self.stages)
         limit = self.stages[stage].max_steps if 0 <= stage < n else "?"
+        head = f"start {start + 1}/{self.starts}  " if self.starts > 1 else ""
         sys.stderr.write(
-            f"\r  stage {stage + 1}/{n or 1}  step {int(info.get('step', 0))}/{limit}"
+            f"\r  {head}stage {stage + 1}/{n or 1}  step {int(info.get('step', 0))}/{limit}"
             f"  loss {float(info.get('loss', float('nan'))):.6g}"
             f"  step norm {float(info.get('step_norm', float('nan'))):.3g}"
             f"  {time.perf_counter() - self.t0:.1f} s   "
@@ -149,6 +150,6 @@ class _ProgressBar:
         sys.stderr.flush()
 
     def close(self) -> None:
-        if self.stage is not None:
+        if self.where is not None:
             sys.stderr.write("\n")
             sys.stderr.flush()

@@ -13,6 +13,8 @@ params.json (strict JSON: never NaN or Infinity):
      "converged": bool, "chi2_dof": x, "ssim": y,
      "reason": why the solver stopped, "steps": solver steps (all stages),
      "fixed": {nuisance name: value held fixed or taken from the image},
+     "init": {fitted name: start value}, "noise": {"background", "read_noise", "gain",
+     "gain_estimated"} (the noise model of the weights),
      "correlation": {"names": [...], "matrix": [[...]]},
      "rank": r, "condition": c, "degenerate": [{"eigenvalue": e, "combination": {name: w}}],
      "loss": [...], "history": [{"rays", "bin", "steps", "loss", "seconds"}, ...],
@@ -28,6 +30,7 @@ step). No other sentinel is used.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -85,6 +88,13 @@ def _jsonable(value):
     return str(value)
 
 
+def _noise(noise) -> dict | None:
+    """The noise model of the weights (`NoiseEstimate`: a dataclass) as a mapping."""
+    if noise is None or not dataclasses.is_dataclass(noise):
+        return None
+    return _jsonable(dataclasses.asdict(noise))
+
+
 def params_mapping(result, config=None) -> dict:
     """The params.json mapping of a `FitResult` (module docstring), strict JSON."""
     names = list(result.names)
@@ -98,6 +108,8 @@ def params_mapping(result, config=None) -> dict:
         "reason": str(result.reason),
         "steps": int(result.steps),
         "fixed": {k: _number(v) for k, v in result.fixed.items()},
+        "init": {k: _number(v) for k, v in getattr(result, "init", {}).items()},
+        "noise": _noise(getattr(result, "noise", None)),
         "correlation": {"names": names, "matrix": [[_number(v) for v in row] for row in corr]},
         "rank": int(result.rank),
         "condition": _number(result.condition),
