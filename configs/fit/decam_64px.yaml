@@ -16,4 +16,5 @@ free:
   - {path: blur_px, init: 1.5, bounds: [0.2, 6.0]}       # seeing, Gaussian sigma in px
 defocus_sign: {header: EXTNAME, map: {S4: 1, S25: -1}}
 solver: levenberg_marquardt
-schedule: [{rays: 96, max_steps: 15}, {rays: 128, max_steps: 15}]
+max_steps: 40
+schedule: [{rays: 128}]     # one stage: on 2 CPU cores the compile of a stage dominates
