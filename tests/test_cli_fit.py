@@ -219,3 +219,47 @@ def test_step_limit_exits_3_and_still_writes(files, truth, tmp_path, capsys):
     assert data["converged"] is False and data["reason"] == "max_steps"
     assert 1 <= data["steps"] == len(data["loss"])
     assert sorted(x.name for x in out.iterdir()) == sorted(FIT_OUTPUTS)
+
+
+def test_diverged_fit_exits_4_and_writes_its_last_state(files, scene, tmp_path, monkeypatch,
+                                                        capsys):  # fmt: skip
+    """The CLI's handling of a fit that diverges (a stand-in for `jaxbokeh.fitting.fit`,
+    which has its own tests): the progress bar, exit status 4, every output written."""
+    import jaxbokeh.fitting
+
+    seen = {}
+
+    def diverging(scene_, target, spec, **kw):
+        seen.update(kw, shape=target.shape, free=[p.path for p in spec.free])
+        for step in (1, 2):
+            kw["progress"](dict(stage=0, step=step, loss=10.0 / step, step_norm=0.5, start=0))
+        return _result(scene_, target.shape, reason="diverged", loss=(10.0, 5.0, math.inf))
+
+    monkeypatch.setattr(jaxbokeh.fitting, "fit", diverging)
+    out = tmp_path / "out"
+    assert main(["fit", str(files / "fit.yaml"), "--out", str(out)]) == 4
+    captured = capsys.readouterr()
+    assert "  stage 1/1  step 2/30  loss 5  step norm 0.5" in captured.err
+    assert captured.err.endswith("\n")
+    assert "NOT converged: diverged" in captured.out
+    assert "exposure = 2 (not determined)" in captured.out
+    assert seen["shape"] == (PIXELS, PIXELS) and seen["free"] == ["aperture.radius_mm"]
+    assert seen["mask"] is None and seen["target_pitch_mm"] is None
+    data = _no_nan((out / "params.json").read_text())
+    assert data["reason"] == "diverged" and data["loss"] == [10.0, 5.0, None]
+    assert sorted(x.name for x in out.iterdir()) == sorted(FIT_OUTPUTS)
+
+
+def test_a_fit_that_refuses_its_input_is_one_error(files, tmp_path, monkeypatch, capsys):
+    import jaxbokeh.fitting
+
+    def refusing(*args, **kw):
+        raise ValueError("target: shape (3, 3) differs from the render's sensor")
+
+    monkeypatch.setattr(jaxbokeh.fitting, "fit", refusing)
+    out = tmp_path / "out"
+    assert main(["fit", str(files / "fit.yaml"), "--out", str(out), "--no-progress"]) == 1
+    err = capsys.readouterr().err
+    assert err == f"jaxbokeh: error: {files / 'fit.yaml'}: target: shape (3, 3) differs from " \
+                  "the render's sensor\n"  # fmt: skip
+    assert not out.exists()
