@@ -256,6 +256,8 @@ def test_bad_free_parameters(tmp_path, free, line):
         ("schedule: [{rays: 64, bin: 1.5}]", "schedule[0].bin: 1.5: expected an integer"),
         ("starts: 0", "starts: 0: expected an integer 1 <= starts"),
         ("observation: {exposure: lots}", "observation.exposure: 'lots': expected a number"),
+        ("observation: {scale: 0}", "observation.scale: 0: expected fit or a positive number"),
+        ("observation: {blur_px: -1}", "observation.blur_px: -1: expected fit or a non-negative"),
         ("observation: {shift: [1, 2, 3]}", "observation.shift: [1, 2, 3]: expected fit or"),
         ("observation: {gain: -1}", "observation.gain: -1: expected a positive number"),
         ("set: {aperture.radius_mm: big}", "set.aperture.radius_mm: 'big': expected a number"),

@@ -441,10 +441,17 @@ def _crop(c: _Check, crop, shape, file) -> tuple[int, int, int, int] | None:
 # --- observation, solver, schedule --------------------------------------------------------
 
 
-def _fit_or_number(c: _Check, key, value, **kw):
+_OBS_RANGE = {"exposure": "positive", "scale": "positive", "blur_px": "non-negative"}
+
+
+def _fit_or_number(c: _Check, key, value):
+    """`fit`, or a finite number (positive for exposure and scale, >= 0 for blur_px)."""
     if value == FIT:
         return FIT
-    x = _number(c, key, value, **kw)
+    x = _number(c, key, value)
+    need = _OBS_RANGE.get(key.rsplit(".", 1)[-1])
+    if x is not None and ((need == "positive" and x <= 0) or (need and x < 0)):
+        return c.bad(key, value, f"expected fit or a {need} number")
     return x
 
 
