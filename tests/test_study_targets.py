@@ -67,7 +67,8 @@ def test_reference_conserves_traced_flux(small_scene):
     """Without FrFT the histogram sums to the energy of the valid rays that land on the
     sensor, each w T A_cell, traced here in one piece (the reference traces in blocks)."""
     s = small_scene
-    image, flux = reference_image(s, oversample=2, grinder_resolution="scene", block_rays=768)
+    image, flux = reference_image(s, oversample=2, grinder_resolution="scene", jitter_seed=None,
+                                  block_rays=768)  # fmt: skip
     lens = s.focused_lens()
     n = 2 * s.rays
     grid = entrance_grid(s.light.point_light(), s.window, n, s.z_plane, s.wavelength_nm,

@@ -2,11 +2,12 @@
 than the fitted model, then degraded as a real camera would.
 
 Reference (`reference_image`): the scene's lens, light, aperture and grinder traced in
-float64 with `oversample` x the scene's rays per side over the same entrance window, and
-the rays binned on the sensor as a histogram (each valid ray deposits its energy
-w T A_cell in the pixel its image-plane hit falls in: `ray_histogram`), in place of the
-flux-exact triangle rasterizer of `render_scene`. The grinder is evaluated with its
-analytic slopes at each hit (no normal-map texture) unless a resolution is given. With an
+float64 with `oversample` x the scene's rays per side over the same entrance window (each
+ray at a random point of its cell: stratified sampling), and the rays binned on the sensor
+as a histogram (each valid ray deposits its energy w T A_cell in the pixel its image-plane
+hit falls in: `ray_histogram`), in place of the flux-exact triangle rasterizer of
+`render_scene`. The grinder is evaluated with its analytic slopes at each hit (no
+normal-map texture) unless a resolution is given. With an
 `frft` block the histogram is rung by `jaxbokeh.fourier.ringing` at the scene's order, as
 `render_scene` does. Both paths estimate the same irradiance: the histogram with sampling
 noise (it converges as 1 / rays per pixel), the raster exactly for its triangles.
@@ -41,13 +42,14 @@ import math
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import jax.random as jr
 import numpy as np
 from scipy import ndimage
 
 from jaxbokeh.fourier import ringing
 from jaxbokeh.grinder import grinder_surface
 from jaxbokeh.render import Sensor, entrance_grid
-from jaxbokeh.trace import trace
+from jaxbokeh.trace import Rays, trace
 
 __all__ = [
     "CameraModel",
@@ -102,17 +104,39 @@ def _grinder(scene, lens, resolution):
     )
 
 
+def _jittered(grid, light, window, n, key):
+    """The grid's rays moved to a uniform random point of their cells (stratified
+    sampling: the histogram of a regular grid beats with the pixel lattice into moire),
+    with the direction and energy density of `entrance_grid` for the new origins."""
+    x0, x1, y0, y1 = window
+    cell = jnp.asarray([(x1 - x0) / n, (y1 - y0) / n], grid.points.dtype)
+    u = jr.uniform(key, grid.points.shape, grid.points.dtype, -0.5, 0.5)
+    xy = (grid.points + u * cell).reshape(-1, 2)
+    z = grid.rays.origins[:, 2:]
+    pts = jnp.concatenate([xy, z], -1)
+    if light.at_infinity:
+        return Rays(pts, grid.rays.directions, grid.rays.wavelength), grid.weights.reshape(-1)
+    d = pts - jnp.asarray(light.position, pts.dtype)
+    r2 = jnp.sum(d * d, -1)
+    return Rays(pts, d, grid.rays.wavelength), d[:, 2] / (r2 * jnp.sqrt(r2))
+
+
 @eqx.filter_jit
-def _block_image(lens, light, sensor, aperture, solver, grinder, window, z_plane, wl, n, rows):
+def _block_image(lens, light, sensor, aperture, solver, grinder, window, z_plane, wl, n, rows,
+                 key):  # fmt: skip
     grid = entrance_grid(light, window, n, z_plane, wl, lens.dtype, rows=rows)
-    res = trace(lens, grid.rays, solver, aperture=aperture, grinder=grinder)
-    energy = grid.weights.reshape(-1) * res.transmission * grid.cell_area
+    if key is None:
+        rays, weights = grid.rays, grid.weights.reshape(-1)
+    else:
+        rays, weights = _jittered(grid, light, window, n, key)
+    res = trace(lens, rays, solver, aperture=aperture, grinder=grinder)
+    energy = weights * res.transmission * grid.cell_area
     return ray_histogram(res.positions[:, :2], energy, res.valid, sensor)
 
 
 def reference_image(
     scene, *, oversample: int = 4, grinder_resolution: int | str | None = None,
-    block_rays: int = 1 << 17,
+    jitter_seed: int | None = 0, block_rays: int = 1 << 17,
 ) -> tuple[np.ndarray, float]:  # fmt: skip
     """The scene's image by a ray histogram in float64, and its flux before ringing.
 
@@ -122,6 +146,9 @@ def reference_image(
         oversample: rays per side = oversample x `scene.rays`, over the scene's window.
         grinder_resolution: None (default) evaluates the grinder's exact slope at each hit;
             an integer uses normal maps of that resolution; "scene" the scene's own maps.
+        jitter_seed: each ray starts at a uniform random point of its grid cell (stratified
+            sampling, `jax.random` key of this seed per block); None: at the cell centres
+            (the regular grid, whose histogram shows moire against the pixels).
         block_rays: rays traced together (memory bound).
 
     Returns:
@@ -139,9 +166,10 @@ def reference_image(
     rows = max(1, block_rays // n)
     image = jnp.zeros(scene.sensor.shape, jnp.float64)
     for a in range(0, n, rows):
+        key = None if jitter_seed is None else jr.fold_in(jr.key(jitter_seed), a)
         image = image + _block_image(
             lens, light, scene.sensor, scene.aperture, scene.solver, grinder, scene.window,
-            scene.z_plane, scene.wavelength_nm, n, (a, min(a + rows, n)),
+            scene.z_plane, scene.wavelength_nm, n, (a, min(a + rows, n)), key,
         )  # fmt: skip
     flux = float(jnp.sum(image))
     fr = scene.frft
