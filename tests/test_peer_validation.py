@@ -55,6 +55,7 @@ FIELD_DEG = {
     "canon_rf24_f1.8_US20220019061_ex3": 40.0,
     "canon_rf50_f1.2L_US20190265441_ex2": 22.0,
     "canon_rf50_f1.8_US20210263286_ex1": 23.0,
+    "decam_ideal_f2.9_hyperboloid": 2.0,
     "dgauss50_US2673491_tronnier_spherical": 22.0,
     "nikon_ai28_f1.4d_US5315441_ex1": 37.0,
     "nikon_z14-30_f4_JP2019008031_ex1": 55.0,
