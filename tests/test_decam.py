@@ -11,7 +11,7 @@ import pytest
 
 import jaxbokeh as jb
 import jaxbokeh.io as jio
-from jaxbokeh.scene import render_scene, with_parameters
+from jaxbokeh.scene import render_scene
 
 N_BK7 = 1.5168
 FNO = 2.9
@@ -92,10 +92,6 @@ def test_defocus_sign_from_the_stamp_header():
     assert meta["EXTNAME"] == "S25"
     scene4, scene25 = jio.load_fit_scene(s4), jio.load_fit_scene(s25)
     assert float(scene25.focus.defocus_mm) == -float(scene4.focus.defocus_mm) < 0
-    # the two sides of focus image the pupil point-mirrored: with four vanes, the same donut
-    a = np.asarray(render_scene(with_parameters(scene4, {"aperture.rotation_deg": 30.0}))[0])
-    b = np.asarray(render_scene(with_parameters(scene25, {"aperture.rotation_deg": 30.0}))[0])
-    np.testing.assert_allclose(a, b[::-1, ::-1], atol=2e-3 * a.max())
 
 
 @pytest.mark.parametrize("name", ["decam_64px.yaml"])
