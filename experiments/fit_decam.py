@@ -191,13 +191,19 @@ def figure(path, large, small) -> None:
         row[3].set_xlabel("radius (px of the fitted grid)")
         row[3].set_title(f"radial profile, {name}")
         row[3].legend()
-    if small:
+    if small:  # target and model of the first two 64 px stamps
         row = axes[-1]
-        for ax, f in zip(row, small[:4], strict=False):
-            ax.imshow(f["_target"], cmap="gray")
+        for j, f in enumerate(small[:2]):
             v = f["values"]
-            ax.set_title(f"{LABEL} {f['extname']}: eps {v.get('aperture.obstruction', 0):.3f}, "
-                         f"dz {v.get('focus.defocus_mm', 0):.2f} mm", fontsize=9)  # fmt: skip
+            lo, hi = f["_target"].min(), f["_target"].max()
+            row[2 * j].imshow(f["_target"], cmap="gray", vmin=lo, vmax=hi)
+            row[2 * j].set_title(f"{LABEL}, 64 px, {f['extname']}", fontsize=9)
+            row[2 * j + 1].imshow(f["_model"], cmap="gray", vmin=lo, vmax=hi)
+            row[2 * j + 1].set_title(
+                f"model: eps {v.get('aperture.obstruction', 0):.3f}, dz "
+                f"{v.get('focus.defocus_mm', 0):.2f} mm, seeing {v.get('blur_px', 0):.2f} px",
+                fontsize=9,
+            )
     for ax in axes.flat:
         ax.set_xticks([])
         ax.set_yticks([])

@@ -18,5 +18,5 @@ free:
 set: {grinder.ring_amplitude: 0.0}     # no rings
 defocus_sign: {header: EXTNAME, map: {S4: 1, S25: -1}}
 solver: levenberg_marquardt
-max_steps: 30
+max_steps: 20
 schedule: [{rays: 256, bin: 2}]   # 128 x 128 px, 256^2 rays: one stage (the compile dominates)
