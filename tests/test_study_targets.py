@@ -6,6 +6,7 @@ the stated shift and rotation."""
 
 import math
 import pathlib
+import re
 
 import jax.numpy as jnp
 import numpy as np
@@ -13,7 +14,6 @@ import pytest
 from scipy import ndimage
 
 import jaxbokeh as jb
-from jaxbokeh.io import write_render_config
 from jaxbokeh.render import Sensor, entrance_grid
 from jaxbokeh.scene import render_scene
 from jaxbokeh.study import (
@@ -32,17 +32,20 @@ CONFIG = ROOT / "configs" / "fit" / "recovery" / "canon_rf50_hex.yaml"
 
 @pytest.fixture(scope="module")
 def small_scene(tmp_path_factory):
-    """The Canon RF 50 recovery scene (hexagonal iris, grinder, FrFT) at 32 px, 24^2 rays,
-    64^2 normal maps, without the FrFT (the histogram's flux is checked before ringing)."""
-    base = jb.load_scene(CONFIG, dtype=jnp.float64)
-    mapping = base.to_config()
-    mapping["sensor"] = {"pixels": 32}
-    mapping.pop("entrance_window_mm")
-    mapping["rays"] = 24
-    mapping["grinder"]["resolution"] = 64
-    mapping.pop("frft")
-    path = write_render_config(mapping, tmp_path_factory.mktemp("scene") / "small.yaml")
-    return jb.load_scene(path, dtype=jnp.float64)
+    """The Canon RF 50 recovery scene (hexagonal iris, grinder) at 32 px, 24^2 rays, 64^2
+    normal maps, without the FrFT (the histogram's flux is checked before ringing)."""
+    text = CONFIG.read_text()
+    lens = (CONFIG.parent / re.search(r"^lens: (.*)$", text, re.M)[1]).resolve()
+    text = re.sub(r"^lens: .*$", f"lens: {lens}", text, flags=re.M)
+    text = re.sub(r"^sensor: .*$", "sensor: {pixels: 32}", text, flags=re.M)
+    text = re.sub(r"^rays: .*$", "rays: 24", text, flags=re.M)
+    text = re.sub(r"^frft: .*\n", "", text, flags=re.M)
+    text = re.sub(r"resolution: \d+", "resolution: 64", text)
+    path = tmp_path_factory.mktemp("scene") / "small.yaml"
+    path.write_text(text)
+    scene = jb.load_scene(path, dtype=jnp.float64)
+    assert scene.frft is None and scene.sensor.shape == (32, 32) and scene.rays == 24
+    return scene
 
 
 def test_histogram_against_numpy():
