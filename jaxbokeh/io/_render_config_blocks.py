@@ -278,12 +278,23 @@ def _grinder_param(c: _Check, key, value):
         return None if value is None else _resolve(c, where, value)
     kw = dict(integer=lim.kind in ("int", "ints"), open_lo=lim.open_low, unit=lim.unit)
     if lim.kind == "ints" or (lim.kind == "floats" and isinstance(value, list)):
-        if not isinstance(value, list) or not 1 <= len(value) <= _LIST_MAX:
-            return c.bad(where, value, f"expected a list of 1 to {_LIST_MAX} numbers")
+        fewest = 0 if _GRINDER_DEFAULTS.get(key) == () else 1  # empty by default: [] is none
+        if not isinstance(value, list) or not fewest <= len(value) <= _LIST_MAX:
+            return c.bad(where, value, f"expected a list of {fewest} to {_LIST_MAX} numbers")
         items = [_within(c, f"{where}[{i}]", v, lim.low, lim.high, **kw)
                  for i, v in enumerate(value)]  # fmt: skip
         return None if None in items else tuple(items)
     return _within(c, where, value, lim.low, lim.high, **kw)
+
+
+def _same_lengths(c: _Check, out, keys) -> None:
+    """Vectors that go together (the zonal rings' radii, amplitudes and widths): one length."""
+    given = {k: out[k] for k in sorted(keys) if isinstance(out.get(k), tuple)}
+    if len({len(v) for v in given.values()}) > 1:
+        lengths = ", ".join(f"{k} {len(v)}" for k, v in given.items())
+        first = next(iter(given))
+        c.bad(f"grinder.params.{first}", list(given[first]),
+              f"expected {', '.join(given)} of one length, got {lengths}")  # fmt: skip
 
 
 def _grinder_params(c: _Check, params):
@@ -298,6 +309,7 @@ def _grinder_params(c: _Check, params):
                      "jaxbokeh.grinder.GrinderParams")  # fmt: skip
             continue
         out[key] = _grinder_param(c, key, value)
+    _same_lengths(c, out, [k for k in _GRINDER_PARAMS if k.startswith("zone_")])
     harmonics = out.get("jitter_harmonics", _GRINDER_DEFAULTS["jitter_harmonics"])
     spectrum = out.get("jitter_spectrum")
     weights = spectrum if isinstance(spectrum, tuple) else (spectrum,)
