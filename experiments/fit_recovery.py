@@ -221,9 +221,10 @@ def run(cfg, budget_s=None, partial=None):
                 if seed < int(cfg["solver_seeds"]):
                     solver_runs.append(rec)
                 if partial is not None:  # every fit so far, in case a later one fails
-                    done = {**{k: v["fits"] for k, v in out.items()},
-                            lens_cfg["name"]: fits}  # fmt: skip
-                    common.write_json(partial, dict(fits=done, last=rec))
+                    done = {**{k: v["fits"] for k, v in out.items()}, lens_cfg["name"]: fits}
+                    runs = {**{k: v["solver_runs"] for k, v in out.items()},
+                            lens_cfg["name"]: solver_runs}  # fmt: skip
+                    common.write_json(partial, dict(fits=done, solver_runs=runs))
                 common.log(f"{lens_cfg['name']} seed {seed} {solver}: "
                            + ", ".join(f"{p.split('.')[-1]} {r:.3f}" for p, r in
                                        rec["ratio"].items())

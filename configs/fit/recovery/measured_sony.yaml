@@ -1,9 +1,9 @@
-# The run of experiments/fit_recovery.py whose numbers are in figures/fit_recovery.md and
-# figures/fit_solvers.md: configs/experiments/fit_recovery.yaml at the size this shared
-# 2-core machine allowed within one session (64 px, 64^2 rays, 10 rings, 3 seeds per lens,
-# every solver on 1 seed per lens, a time budget). The shipped config is the full study.
+# The runs of experiments/fit_recovery.py whose numbers are in figures/ (this one: the
+# Sony FE 55, Levenberg-Marquardt on as many seeds as the time budget allows, written to
+# figures/fit_recovery_sony_fe55/; measured_canon.yaml: the Canon RF 50, every solver).
+# configs/experiments/fit_recovery.yaml at the size this shared 2-core machine allowed
+# within one session (64 px, 64^2 rays, 10 rings); the shipped config is the full study.
 lenses:
-  - {name: canon_rf50_hex, config: configs/fit/recovery/canon_rf50_hex_small.yaml}
   - {name: sony_fe55, config: configs/fit/recovery/sony_fe55_small.yaml}
 free:
   - {path: frft.alpha, truth: 0.08, bounds: [0.02, 0.3]}
@@ -14,8 +14,8 @@ observation: {exposure: fit, background: fit, shift: fit, rotation_deg: fit}
 seeds: 20
 perturbation: 0.3
 solver: levenberg_marquardt
-solvers: [levenberg_marquardt, gauss_newton, dogleg, bfgs, lbfgsb]
-solver_seeds: 1
+solvers: [levenberg_marquardt]
+solver_seeds: 0
 max_steps: 15
 rays: 64
 oversample: 4
@@ -26,5 +26,5 @@ camera: {peak_electrons: [2000.0, 20000.0], background_electrons: 20.0,
 jpeg_quality: 85
 within: [0.05, 0.10]
 degenerate_weight: 0.3
-time_budget_s: 1200          # per lens
-out_dir: figures
+time_budget_s: 2100          # per lens
+out_dir: figures/fit_recovery_sony_fe55
