@@ -21,6 +21,7 @@ from jaxbokeh.fitting import (
     measure_disc,
     observe,
 )
+from jaxbokeh.fitting._fit import _render_image
 from jaxbokeh.fitting._solve import make_solver
 from jaxbokeh.io import load_render_config, scene_from_config
 from jaxbokeh.scene import render_scene, with_parameters
@@ -35,12 +36,15 @@ def scene():
     cfg = load_render_config(SONY)
     cfg = dataclasses.replace(cfg, sensor=dataclasses.replace(cfg.sensor, pixels=PIXELS),
                               rays=RAYS)  # fmt: skip
-    return scene_from_config(cfg, jnp.float64)
+    # a soft aperture edge (1 mm, two ray spacings): a hard edge has no derivative in
+    # the radius (rays are in or out)
+    return with_parameters(scene_from_config(cfg, jnp.float64), {"aperture.softness_mm": 1.0})
 
 
 @pytest.fixture(scope="module")
 def render(scene):
-    return np.asarray(render_scene(scene)[0])
+    # the fit's own jitted render of a fixed scene: compiled once for the module
+    return np.asarray(_render_image(scene, RAYS))
 
 
 def test_linear_fit_is_weighted_least_squares(scene, render):
@@ -79,33 +83,46 @@ def _target(scene, truth, nuisance, rays, seed=0, photons=4000.0):
     return noisy + rng.normal(0, 0.01 * clean.max(), clean.shape), gain
 
 
-def test_fit_recovers_radius_defocus_shift_exposure(scene):
-    truth = {"aperture.radius_mm": 12.0, "focus.defocus_mm": 0.05}
+def _recover(scene, truth, free, stages):
     nuisance = dict(exposure=2.0, background=0.01, shift_x_px=0.6, shift_y_px=-0.4)
-    target, gain = _target(scene, truth, nuisance, rays=4 * RAYS)
-    spec = FitSpec(
-        free=(FreeParameter("aperture.radius_mm", 13.0, (8.0, 16.0)),
-              FreeParameter("focus.defocus_mm", 0.0, (-0.5, 0.5))),
-        observation=ObservationSpec(shift_px="fit"),
-        schedule=(Stage(RAYS, 2, 15), Stage(RAYS, 1, 30)),
-    )  # fmt: skip
+    target, _ = _target(scene, truth, nuisance, rays=4 * RAYS)
+    fixed = {k: v for k, v in truth.items() if k not in {f.path for f in free}}
+    spec = FitSpec(free=free, observation=ObservationSpec(shift_px="fit"), schedule=stages)
     steps = []
-    res = fit(scene, target, spec, progress=steps.append)
-    v, e = res.values, res.stderr
-    assert res.reason in ("converged", "max_steps")
-    assert steps and steps[-1]["stage"] == 1 and set(steps[0]) >= {"stage", "step", "loss",
-                                                                   "step_norm"}  # fmt: skip
-    # the model's 48^2 rays against the target's 192^2: a discretisation difference of a
-    # few tenths of a percent in the disc's edge, well inside these tolerances
-    assert v["aperture.radius_mm"] == pytest.approx(12.0, rel=0.02)
-    assert v["focus.defocus_mm"] == pytest.approx(0.05, abs=0.02)
+    res = fit(with_parameters(scene, fixed), target, spec, progress=steps.append)
+    assert res.converged, res.reason
+    assert steps and steps[-1]["stage"] == len(stages) - 1
+    assert set(steps[0]) >= {"stage", "step", "loss", "step_norm"}
+    v = res.values
+    # the model's 48^2 rays against the target's 192^2 leave a discretisation bias of the
+    # disc's edge (seen: 0.6% in the radius, 0.008 mm in the defocus, 1% in the exposure,
+    # 0.005 px in the shift) far above the noise stderr (0.03%): tolerances ~3x the bias
     assert v["exposure"] == pytest.approx(2.0, rel=0.03)
-    assert v["shift_x_px"] == pytest.approx(0.6, abs=0.1)
-    assert v["shift_y_px"] == pytest.approx(-0.4, abs=0.1)
-    assert all(np.isfinite(e[n]) and e[n] > 0 for n in res.names)
-    assert 0.5 < res.chi2_dof < 3 and res.ssim > 0.9
+    assert v["shift_x_px"] == pytest.approx(0.6, abs=0.05)
+    assert v["shift_y_px"] == pytest.approx(-0.4, abs=0.05)
+    assert v["background"] == pytest.approx(0.01, abs=0.003)
+    assert all(np.isfinite(res.stderr[n]) and res.stderr[n] > 0 for n in res.names)
+    assert 0.8 < res.chi2_dof < 2 and res.ssim > 0.9 and res.rank == len(res.names)
     assert np.isfinite(res.model).all() and np.isfinite(res.residual).all()
     assert not np.isnan(res.correlation).any()
+    return v
+
+
+TRUTH = {"aperture.radius_mm": 12.0, "focus.defocus_mm": 0.05}
+
+
+def test_fit_recovers_radius_shift_exposure(scene):
+    # radius and defocus both set the disc's size: fitted one at a time (together they are
+    # nearly degenerate for a uniform disc; the fit then trades one for the other)
+    free = (FreeParameter("aperture.radius_mm", 13.0, (8.0, 16.0)),)
+    v = _recover(scene, TRUTH, free, (Stage(RAYS, 2, 10), Stage(RAYS, 1, 30)))
+    assert v["aperture.radius_mm"] == pytest.approx(12.0, rel=0.02)
+
+
+def test_fit_recovers_defocus_shift_exposure(scene):
+    free = (FreeParameter("focus.defocus_mm", 0.0, (-0.5, 0.5)),)
+    v = _recover(scene, TRUTH, free, (Stage(RAYS, 1, 40),))
+    assert v["focus.defocus_mm"] == pytest.approx(0.05, abs=0.025)
 
 
 def test_bounds_are_honoured(scene, render):
@@ -155,13 +172,12 @@ def test_unknown_and_bad_paths(scene, render):
 
 
 def test_max_steps_reason(scene, render):
-    spec = FitSpec(free=(FreeParameter("aperture.radius_mm", 13.0, (8.0, 16.0)),),
-                   observation=ObservationSpec(exposure=1.0, background=0.0),
-                   schedule=(Stage(RAYS, 1, 1),))  # fmt: skip
-    target = np.asarray(render_scene(with_parameters(scene, {"aperture.radius_mm": 11.0}))[0])
-    res = fit(scene, target, spec, sigma=np.full(render.shape, 1e-3))
+    # Levenberg-Marquardt's first step only evaluates the start: one step cannot converge
+    free = (FreeParameter("exposure", 1.0), FreeParameter("background", 0.0))
+    spec = FitSpec(free=free, schedule=(Stage(RAYS, 1, 1),))
+    res = fit(scene, 2.0 * render + 0.1, spec, sigma=np.full(render.shape, 1e-3))
     assert res.reason == "max_steps" and not res.converged and res.steps == 1
-    assert np.isfinite(res.values["aperture.radius_mm"])
+    assert np.isfinite(list(res.values.values())).all()
 
 
 def test_diverged_reason_keeps_the_last_finite_state():
@@ -184,7 +200,10 @@ def test_laplace_of_a_degenerate_jacobian():
     assert rank == 2 and cond == np.inf
     assert stderr["a"] == np.inf and stderr["b"] == np.inf and stderr["d"] == np.inf
     assert np.isfinite(stderr["c"])
-    assert stderr["c"] == pytest.approx(1 / np.linalg.norm(jac[:, 2]), rel=1e-9)
+    # c's variance with a (and its double b) profiled out: the Schur complement
+    c = jac[:, 2]
+    schur = c @ c - (c @ a[:, 0]) ** 2 / (a[:, 0] @ a[:, 0])
+    assert stderr["c"] == pytest.approx(1 / np.sqrt(schur), rel=1e-9)
     combos = [c for _, c in degenerate]
     ab = next(c for c in combos if "a" in c)
     assert ab["b"] / ab["a"] == pytest.approx(-0.5, rel=1e-6)

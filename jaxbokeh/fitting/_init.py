@@ -57,7 +57,7 @@ def measure_disc(image: np.ndarray, *, seed: int = 0) -> Disc:
                                     rng=seed)  # fmt: skip
     if model is None or inliers is None or np.count_nonzero(inliers) < 0.5 * len(points):
         return best
-    x, y, r = (float(v) for v in model.params)
+    (x, y), r = (float(c) for c in model.center), float(model.radius)
     if not (np.isfinite([x, y, r]).all() and abs(r - radius) < 0.3 * radius):
         return best
     return Disc(x, y, r, "ransac")
@@ -68,7 +68,9 @@ def image_shift(target: np.ndarray, model: np.ndarray, *, upsample: int = 20) ->
     `skimage.registration.phase_cross_correlation` (upsampled to 1 / `upsample` px)."""
     t = np.nan_to_num(np.asarray(target, np.float64))
     m = np.nan_to_num(np.asarray(model, np.float64))
-    shift, _, _ = registration.phase_cross_correlation(t, m, upsample_factor=upsample)
+    shift, _, _ = registration.phase_cross_correlation(
+        t, m, upsample_factor=upsample, normalization=None
+    )
     return float(shift[1]), float(shift[0])
 
 

@@ -113,7 +113,9 @@ def _gain(x, mask, background, read):
     if len(m) < 3:
         return DEFAULT_GAIN, False
     m, v, n = np.asarray(m), np.asarray(v), np.asarray(n, float)
-    w = n / np.maximum(v, np.finfo(float).tiny) ** 2  # var of a variance estimate ~ 2 v^2 / n
+    if not v.min() > 0:  # a noiseless bin: nothing to measure
+        return DEFAULT_GAIN, False
+    w = n / v**2  # the variance of a variance estimate ~ 2 v^2 / n
     g = float(np.sum(w * m * (v - read**2)) / np.sum(w * m * m))
     g_err = float(np.sqrt(2 / np.sum(w * m * m)))
     if not (g > 0 and g_err < 0.3 * g and g * m.max() >= 0.2 * read**2):
