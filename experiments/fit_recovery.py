@@ -24,8 +24,11 @@ time, final cost. A parameter is reported as not identifiable when it carries mo
     python experiments/fit_recovery.py [configs/experiments/fit_recovery.yaml] [--out DIR]
 
 Writes fit_recovery.json, fit_recovery.md, fit_recovery.png, fit_solvers.md and
-fit_solvers.png into `out_dir`. `time_budget_s` stops starting new seeds once spent (the
-report says how many ran); it is per lens, the reference image included.
+fit_solvers.png into `out_dir` (and fit_recovery_partial.json after every fit). With
+`merge` (directories of earlier runs, e.g. one per solver run side by side) it fits
+nothing and reports their fit_recovery_partial.json together. `time_budget_s` stops
+starting new seeds once spent (the report says how many ran); it is per lens, the
+reference image included.
 """
 
 from __future__ import annotations
@@ -70,6 +73,7 @@ DEFAULTS = dict(
     within=[0.05, 0.10],  # the goal: median within 5%, 90% of seeds within 10%
     degenerate_weight=0.3,
     time_budget_s=None,  # per lens (None: every seed)
+    merge=[],  # directories of earlier runs' fit_recovery_partial.json: report them, fit nothing
     x64=True,  # the reference traces in float64
 )
 
@@ -236,6 +240,34 @@ def run(cfg, budget_s=None, partial=None):
     return out
 
 
+def merged(cfg):
+    """The fits of earlier runs (`merge`: directories holding fit_recovery_partial.json),
+    as `run` returns them: the recovery fits of `solver`, every solver run once per
+    (seed, solver); no clean image (the figure leaves that panel empty)."""
+    import json
+
+    truth = {f["path"]: float(f["truth"]) for f in cfg["free"]}
+    out = {lens["name"]: dict(config=lens["config"], truth=truth, fits=[], solver_runs=[],
+                              clean=None) for lens in cfg["lenses"]}  # fmt: skip
+    seen = set()
+    for d in cfg["merge"]:
+        part = json.loads((common.ROOT / d / "fit_recovery_partial.json").read_text())
+        for lens, recs in part["solver_runs"].items():
+            for r in recs:
+                if lens in out and (lens, r["seed"], r["solver"], "s") not in seen:
+                    seen.add((lens, r["seed"], r["solver"], "s"))
+                    out[lens]["solver_runs"].append(r)
+        for lens, recs in part["fits"].items():
+            for r in recs:
+                key = (lens, r["seed"], r["solver"], "f")
+                if lens in out and r["solver"] == cfg["solver"] and key not in seen:
+                    seen.add(key)
+                    out[lens]["fits"].append(r)
+    for r in out.values():
+        r["fits"].sort(key=lambda f: f["seed"])
+    return out
+
+
 # ---- summaries -----------------------------------------------------------------------------
 
 
@@ -343,8 +375,9 @@ def recovery_figure(result, path):
     axes = fig.subplots(len(lenses), 2, squeeze=False,
                         gridspec_kw=dict(width_ratios=[1.0, 0.6 * len(paths)]))  # fmt: skip
     for row, lens in zip(axes, lenses, strict=True):
-        row[0].imshow(result[lens]["clean"], cmap="magma")
-        row[0].set_title(f"{lens}: clean reference", fontsize=9)
+        if result[lens]["clean"] is not None:
+            row[0].imshow(result[lens]["clean"], cmap="magma")
+            row[0].set_title(f"{lens}: clean reference", fontsize=9)
         row[0].axis("off")
         data = [[f["ratio"][p] for f in result[lens]["fits"]] for p in paths]
         ax = row[1]
@@ -413,7 +446,7 @@ def _md_recovery(summary, cfg, meta, notes):
                   f"{', '.join(s['not_identifiable']) or 'none'}. Median fit "
                   f"{s['median_seconds']:.0f} s.", ""]  # fmt: skip
         for e, comb in s["near_null"]:
-            terms = " + ".join(f"{w:+.2f} {k}" for k, w in comb.items())
+            terms = " ".join(f"{w:+.2f} {k}" for k, w in comb.items())
             lines.append(f"- near-null combination of the first seed (eigenvalue {e:.2g}): {terms}")
         lines.append("")
     lines += [
@@ -450,7 +483,10 @@ def main(argv=None) -> int:
         common.check_block(f, dict(path=common.REQUIRED, truth=common.REQUIRED,
                                    bounds=common.REQUIRED), "free", run_.config_path)  # fmt: skip
     run_.out_dir.mkdir(parents=True, exist_ok=True)
-    result = run(cfg, cfg["time_budget_s"], run_.path("fit_recovery_partial.json"))
+    if cfg["merge"]:
+        result = merged(cfg)
+    else:
+        result = run(cfg, cfg["time_budget_s"], run_.path("fit_recovery_partial.json"))
     summary = summarise(result, cfg)
     bad = {lens: s["not_identifiable"] for lens, s in summary.items()}
     table = solver_table(result, cfg, bad)
@@ -473,6 +509,9 @@ def main(argv=None) -> int:
         f"Goal (issue 16): median within {cfg['within'][0]:.0%} and 90% of seeds within "
         f"{cfg['within'][1]:.0%}, for identifiable parameters only.",
     ]
+    if cfg["merge"]:
+        notes += ["", "Merged from the runs in " + ", ".join(f"`{d}`" for d in cfg["merge"])
+                  + " (the same targets and starts: seeded per lens and seed)."]  # fmt: skip
     run_.write_markdown("fit_recovery.md", _md_recovery(summary, cfg, meta, notes))
     run_.write_markdown("fit_solvers.md", _md_solvers(table, cfg, meta))
     recovery_figure(result, run_.path("fit_recovery.png"))
