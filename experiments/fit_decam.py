@@ -14,8 +14,8 @@ for obstruction, defocus and seeing and says what their scale cannot resolve.
 
     python experiments/fit_decam.py [configs/experiments/fit_decam.yaml] [--out DIR]
 
-Writes fit_decam.json (every fit: values, standard errors, chi2/dof, SSIM, steps, seconds,
-the comparisons), fit_decam.md (the tables) and fit_decam.png (per large stamp: target |
+Writes STEM.json (`stem`, default fit_decam; every fit: values, standard errors, chi2/dof,
+SSIM, steps, seconds, the comparisons), STEM.md (the tables) and STEM.png (per large stamp: target |
 model | residual | radial profiles; a row of 64 px stamps) into `out_dir`.
 """
 
@@ -33,6 +33,7 @@ DEFAULTS = dict(
     small_stamps=[],
     max_steps=None,  # solver steps per stage for every fit (null: each config's)
     agree_sigma=2.0,  # ring radii agree when |r1 - r2| <= this x the combined stderr
+    stem="fit_decam",  # output names: STEM.json, STEM.md, STEM.png
 )
 ZONE = re.compile(r"^grinder\.zone_radii\[(\d+)\]$")
 LABEL = "telescope defocused star"
@@ -57,8 +58,13 @@ def fit_one(config_path, target=None, max_steps=None) -> dict:
     scene = jio.load_fit_scene(cfg)
     t = cfg.target
     t0 = time.perf_counter()
+
+    def progress(info):  # one line per step: the fits take minutes each on 2 CPU cores
+        common.log(f"  step {info.get('step')}: loss {float(info.get('loss', math.nan)):.6g}, "
+                   f"{time.perf_counter() - t0:.0f} s")  # fmt: skip
+
     res = fit(scene, t.pixels, cfg.spec, mask=t.mask, target_pitch_mm=t.pitch_mm,
-              target_centre_px=t.centre_px)  # fmt: skip
+              target_centre_px=t.centre_px, progress=progress)  # fmt: skip
     seconds = time.perf_counter() - t0
     mask = np.asarray(res.mask, bool)
     n = int(mask.sum())
@@ -173,7 +179,7 @@ def figure(path, large, small) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    rows = len(large) + (1 if small else 0)
+    rows = max(len(large) + (1 if small else 0), 1)
     fig, axes = plt.subplots(rows, 4, figsize=(16, 4 * rows), squeeze=False)
     for row, (name, pair) in zip(axes, large.items(), strict=False):
         f, g = pair["rings"], pair["none"]
@@ -298,16 +304,17 @@ def main(argv=None) -> None:
         small.append(fit_one(cfg["small_config"], target=_path(stamp),
                              max_steps=cfg["max_steps"]))  # fmt: skip
     notes = resolution_note(small[0]) if small else {}
-    figure(run.path("fit_decam.png"), large, small)
-    run.write_json("fit_decam.json", dict(
+    stem = cfg["stem"]
+    figure(run.path(f"{stem}.png"), large, small)
+    run.write_json(f"{stem}.json", dict(
         label=LABEL, metadata=run.metadata(),
         large={k: {"rings": _public(v["rings"]), "none": _public(v["none"])}
                for k, v in large.items()},
         comparison=comps, ring_radii=radii, ring_agreement=agree,
         small=[_public(f) for f in small], resolution_64px=notes,
     ))  # fmt: skip
-    run.write_markdown("fit_decam.md", _markdown(large, comps, radii, agree, small, notes))
-    common.log(f"wrote {run.path('fit_decam.json')}, .md, .png")
+    run.write_markdown(f"{stem}.md", _markdown(large, comps, radii, agree, small, notes))
+    common.log(f"wrote {run.path(stem + '.json')}, .md, .png")
 
 
 if __name__ == "__main__":

@@ -20,7 +20,7 @@ light: {field_deg: 0.0, distance_mm: .inf, azimuth_deg: 90.0}          # a star 
 aperture: {shape: annulus, obstruction: 0.47, vanes: 4, vane_width_mm: 0.7, rotation_deg: 45.0,
            softness_mm: 0.3}     # radius: the stop's 17.2414 mm (f/2.9); soft edge: gradients
 sensor: {pixels: 256, pitch_mm: 0.015, centre_mm: [0.0, 0.0]}          # DECam's 15 um pixels
-rays: 512                        # 512^2 rays: ~5 per px across the 190 px donut
+rays: 512                        # 512^2 rays: ~2.7 per px across the 190 px donut
 grinder:
   surfaces: [1]
   resolution: 512
