@@ -5,6 +5,7 @@ finite-difference gradients in float64, no NaN at r = 0 / the rim, float32 textu
 from __future__ import annotations
 
 import math
+import pathlib
 
 import equinox as eqx
 import jax
@@ -289,7 +290,9 @@ def test_defaults_are_a_clean_molded_asphere():
 
 def test_invalid_parameters():
     with pytest.raises(ValueError, match="rings"):
-        GrinderParams(rings=0)
+        GrinderParams(rings=-1)
+    with pytest.raises(ValueError, match="zone_radii"):
+        GrinderParams(zone_radii=(0.5, 0.7), zone_amplitudes=(1.0,), zone_widths=(0.1, 0.1))
     with pytest.raises(ValueError, match="jitter_spectrum"):
         GrinderParams(jitter_harmonics=(1, 2), jitter_spectrum=(1.0, 2.0, 3.0))
     with pytest.raises(ValueError, match="method"):
@@ -350,3 +353,93 @@ def test_field_normal_map_looks_up_the_texture_and_differentiates_the_field():
     _, ja = eqx.filter_jvp(lambda p: loss(sparse_normal_map)(p, R, x, y), (p,), (t,))
     _, jb_ = eqx.filter_jvp(lambda p: loss(normal_map)(p, R, x, y), (p,), (t,))
     np.testing.assert_allclose(ja, jb_, rtol=2e-4)
+
+
+# ---- ring spacing and zonal rings -------------------------------------------------------
+
+ZONES = dict(zone_radii=(0.3, 0.8), zone_amplitudes=(5.0, -3.0), zone_widths=(0.05, 0.1))
+ONLY_ZONES = dict(rings=0, noise_level=0.0, dust_max=0, filaments=0, **ZONES)
+
+
+def test_zones_height_and_slope_closed_form():
+    """h = sum_k a_k exp(-(r/R - rho_k)^2 / 2 w_k^2), dh/dr = -sum_k a_k (...) (r/R - rho_k)
+    / (w_k^2 R), slope = 1e-6 dh/dr (x, y) / r; rings=0 computes no rings at all."""
+    p = GrinderParams(**ONLY_ZONES)
+    x, y = _points(500, R, seed=4, rmin=1e-3)
+    xn, yn = np.asarray(x), np.asarray(y)
+    u = np.hypot(xn, yn)[:, None] / R
+    rho, a, w = (np.asarray(ZONES[k]) for k in ("zone_radii", "zone_amplitudes", "zone_widths"))
+    g = a * np.exp(-((u - rho) ** 2) / (2 * w**2))
+    dhdr = np.sum(-g * (u - rho) / (w**2 * R), axis=1)
+    r = np.hypot(xn, yn)
+    np.testing.assert_allclose(height(p, x, y, R), g.sum(axis=1), rtol=1e-13, atol=1e-13)
+    sx, sy, t = analytic_slope(p, x, y, R)
+    peak = np.max(np.abs(dhdr)) / NM_PER_MM
+    np.testing.assert_allclose(sx, dhdr * xn / r / NM_PER_MM, rtol=0, atol=1e-12 * peak)
+    np.testing.assert_allclose(sy, dhdr * yn / r / NM_PER_MM, rtol=0, atol=1e-12 * peak)
+    assert np.all(np.asarray(t) == 1)
+    # zones add to the rest of the field
+    q = _small(**ZONES)
+    np.testing.assert_allclose(height(q, x, y, R), height(_small(), x, y, R) + g.sum(axis=1),
+                               rtol=0, atol=1e-11)  # fmt: skip
+
+
+def test_ring_spacing_places_the_rings():
+    """Regular rings (no irregularity, jitter) at spacing s: peaks of h(r) at
+    r_i = R (1 - s (i + 1/2) / N); s > 1 pushes the inner rings through the centre."""
+    n, s = 6, 1.3
+    p = GrinderParams(rings=n, ring_spacing=s, ring_width=0.1, ring_profile=(1.0,),
+                      spacing_irregularity=0.0, amplitude_irregularity=0.0,
+                      jitter_amplitude=0.0, noise_level=0.0, dust_max=0, filaments=0)  # fmt: skip
+    r = jnp.linspace(0.0, R, 6001)
+    h = np.asarray(height(p, r, jnp.zeros_like(r), R))
+    k = np.flatnonzero((h[1:-1] > h[:-2]) & (h[1:-1] > h[2:])) + 1
+    expected = R * (1 - s * (np.arange(n) + 0.5) / n)
+    expected = np.sort(expected[expected > 0.05])
+    np.testing.assert_allclose(np.sort(np.asarray(r)[k]), expected, atol=2 * R / 6000)
+
+
+def test_zone_and_spacing_gradients_match_central_differences():
+    """d/dtheta of a scalar of the slope map, theta = ring_spacing and every component of
+    the three zone vectors (float64, rtol 1e-6)."""
+    p = _small(**ZONES)
+    x, y = _nodes()
+    names = ("ring_spacing", "zone_radii", "zone_amplitudes", "zone_widths")
+    sizes = [int(np.size(getattr(p, k))) for k in names]
+
+    def rebuild(v):
+        parts = jnp.split(v, np.cumsum(sizes)[:-1])
+        parts = [parts[0][0]] + parts[1:]
+        return eqx.tree_at(lambda q: [getattr(q, k) for k in names], p, parts)
+
+    @jax.jit
+    def loss(v):
+        d = normal_map(rebuild(v), R, N).data
+        return jnp.mean((d[..., 0] ** 2 + d[..., 1] ** 2) * d[..., 2]) * 1e8 + jnp.mean(
+            d[..., 0] * jnp.sin(x) - d[..., 1] * y) * 1e4  # fmt: skip
+
+    v0 = jnp.concatenate([jnp.atleast_1d(getattr(p, k)) for k in names])
+    g = np.asarray(jax.grad(loss)(v0))
+    for i in range(v0.size):
+        eps = 1e-6 * abs(float(v0[i]))
+        e = jnp.zeros_like(v0).at[i].set(eps)
+        fd = float(loss(v0 + e) - loss(v0 - e)) / (2 * eps)
+        assert abs(g[i] * float(v0[i])) > 1e-4, i
+        np.testing.assert_allclose(g[i], fd, rtol=1e-6, err_msg=str(i))
+
+
+def test_zones_from_a_render_config(tmp_path):
+    """grinder.params accepts the new keywords, and they reach GrinderParams."""
+    from jaxbokeh.io import load_render_config
+
+    lens = pathlib.Path(__file__).resolve().parents[1] / "configs" / "lenses"
+    params = ("{zone_radii: [0.7, 0.85], zone_amplitudes: [3.0, -2.0], "
+              "zone_widths: [0.02, 0.03], ring_spacing: 0.9}")  # fmt: skip
+    cfg = tmp_path / "z.yaml"
+    cfg.write_text(
+        f"lens: {lens / 'planoconvex_hyperboloid.yaml'}\ngrinder: {{params: {params}}}\n"
+    )
+    read = load_render_config(cfg).grinder.params
+    p = GrinderParams(**read)
+    np.testing.assert_array_equal(p.zone_radii, [0.7, 0.85])
+    assert float(p.ring_spacing) == 0.9 and p.zone_widths.shape == (2,)

@@ -116,8 +116,9 @@ def test_onion_rings_land_where_the_plain_trace_maps_them():
 # the float leaves of GrinderParams by group (one test per group: readable failures);
 # `test_groups_cover_every_float_leaf` keeps the list complete
 GROUPS = {
-    "rings": ("ring_amplitude", "ring_profile", "ring_width", "spacing_irregularity",
-              "amplitude_irregularity"),
+    "rings": ("ring_amplitude", "ring_profile", "ring_width", "ring_spacing",
+              "spacing_irregularity", "amplitude_irregularity"),
+    "zones": ("zone_radii", "zone_amplitudes", "zone_widths"),
     "jitter": ("jitter_amplitude", "jitter_spectrum", "jitter_coherence"),
     "noise": ("noise_level",),
     "dust": ("dust_density", "fungus_density", "dust_size", "dust_opacity", "dust_height"),
@@ -134,7 +135,8 @@ def _every_leaf(radius: float) -> GrinderParams:
     area = math.pi * radius * radius
     image = np.random.default_rng(1).uniform(0.3, 0.9, (4, 4))
     return GrinderParams(
-        rings=6, ring_amplitude=40.0, ring_profile=(0.4, 0.6), ring_width=0.3,
+        rings=6, ring_amplitude=40.0, ring_profile=(0.4, 0.6), ring_width=0.3, ring_spacing=0.9,
+        zone_radii=(0.35, 0.8), zone_amplitudes=(30.0, -20.0), zone_widths=(0.05, 0.08),
         spacing_irregularity=0.6, amplitude_irregularity=0.3, jitter_amplitude=0.3,
         jitter_spectrum=(1.0, 0.5, 0.3, 0.15), jitter_coherence=0.8, noise_cells=8,
         noise_level=20.0, dust_density=4.5 / area, fungus_density=1.5 / area,
@@ -197,7 +199,7 @@ def test_groups_cover_every_float_leaf():
     flat = _Flat(_every_leaf(12.0))
     leaves = {name.split("[")[0] for name in flat.names}
     assert leaves == {leaf for group in GROUPS.values() for leaf in group}
-    assert len(flat.names) == 12 + 2 + 4 + 16  # scalars, profile, spectrum, 4 x 4 image
+    assert len(flat.names) == 13 + 2 + 4 + 6 + 16  # scalars, profile, spectrum, zones, image
 
 
 # The texture mode (default run): grinder_surface(params, R, n), the tracer's default
@@ -246,6 +248,7 @@ def test_jitter_spectrum_gradient_is_scale_free(texture_case):
 
 DEGENERATE = {  # parameter values at the ends of their ranges
     "no rings": dict(ring_amplitude=0.0, ring_width=0.0),
+    "zero-width zones": dict(zone_amplitudes=0.0, zone_widths=0.0),
     "no jitter": dict(jitter_amplitude=0.0, jitter_spectrum=0.0),
     "coherence 0": dict(jitter_coherence=0.0),
     "coherence 1": dict(jitter_coherence=1.0),

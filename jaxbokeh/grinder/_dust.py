@@ -17,12 +17,20 @@ the product over particles of (1 - opacity x weight x coverage) times the option
 (pixel-centre convention of `jaxbokeh.render.TextureAperture` over [-R, R]^2, 1 outside),
 and the dust height is `dust_height` (nm) x (1 - procedural transmission). A zero
 `dust_size` covers nothing (t = 1, like zero densities).
+
+Cost: particle j >= n (n the expected count) has weight 0 and a zero derivative (the clip
+is flat there), so its factor is exactly 1. Each pool is evaluated over its first k
+particles only, k the smallest of `_PREFIXES` (or the whole pool) with n < k, chosen at
+run time by `lax.switch`: the same transmission up to the order of the product's
+roundings and the same derivatives, at a cost set by the expected count instead of the
+pool (the defaults on a 12 mm surface: 2 of the 64 blobs, 2 of the 4 filaments).
 """
 
 from __future__ import annotations
 
 import math
 
+import jax
 import jax.numpy as jnp
 
 from jaxbokeh._arrays import safe_div as _safe_div
@@ -31,16 +39,38 @@ from jaxbokeh.grinder._field import _bilinear, _draws
 __all__ = ["dust"]
 
 _KEY_BLOBS, _KEY_FILAMENTS = 3, 4
+_PREFIXES = (2, 8)  # particles evaluated when the expected count is below (else the pool)
 
 
 def _weights(density, radius, pool, dtype):
-    count = density * math.pi * radius * radius
-    return jnp.clip(count - jnp.arange(pool, dtype=dtype), 0, 1)
+    return jnp.clip(_count(density, radius) - jnp.arange(pool, dtype=dtype), 0, 1)
+
+
+def _count(density, radius):
+    return density * math.pi * radius * radius
+
+
+def _prefix(fn, count, pool: int, *args):
+    """fn(k, *args) for the smallest k of `_PREFIXES` (or the pool) with count < k: the
+    particles from k on have weight clip(count - j, 0, 1) = 0 with a zero derivative."""
+    sizes = sorted({k for k in _PREFIXES if k < pool} | {pool})
+    if len(sizes) == 1:
+        return fn(pool, *args)
+    count = jax.lax.stop_gradient(count)
+    index = sum((count >= k).astype(jnp.int32) for k in sizes[:-1])
+    return jax.lax.switch(index, [lambda *a, k=k: fn(k, *a) for k in sizes], *args)
 
 
 def _blobs(p, x, y, radius):
+    count = _count(p.dust_density, radius)
+    return _prefix(lambda k, x, y: _some_blobs(p, x, y, radius, k), count, p.dust_max, x, y)
+
+
+def _some_blobs(p, x, y, radius, k: int):
+    """The product over the first k blobs of the pool (the pool's draws, cut)."""
     dtype = x.dtype
     (u,) = _draws(p.key, _KEY_BLOBS, [(p.dust_max, 5)], [], dtype)
+    u = u[:k]
     rc, tc = radius * jnp.sqrt(u[:, 0]), 2 * math.pi * u[:, 1]
     cx, cy = rc * jnp.cos(tc), rc * jnp.sin(tc)
     size = p.dust_size * jnp.exp(0.6 * (2 * u[:, 2] - 1))
@@ -51,7 +81,7 @@ def _blobs(p, x, y, radius):
     b = _safe_div(-dx * so + dy * co, size * aspect)
     q = a * a + b * b
     cover = jnp.where(size > 0, jnp.exp(-q * q), 0)  # zero size: no dust (not q = 0 everywhere)
-    strength = jnp.clip(p.dust_opacity, 0, 1) * _weights(p.dust_density, radius, p.dust_max, dtype)
+    strength = jnp.clip(p.dust_opacity, 0, 1) * _weights(p.dust_density, radius, k, dtype)
     return jnp.prod(1 - strength * cover, axis=-1)
 
 
@@ -72,8 +102,13 @@ def _filament_vertices(p, radius, dtype):
 
 
 def _filaments(p, x, y, radius):
+    count = _count(p.fungus_density, radius)
+    return _prefix(lambda k, x, y: _some_filaments(p, x, y, radius, k), count, p.filaments, x, y)
+
+
+def _some_filaments(p, x, y, radius, k: int):
     dtype = x.dtype
-    v = _filament_vertices(p, radius, dtype)
+    v = _filament_vertices(p, radius, dtype)[:k]
     ax, ay = v[:, :-1, 0], v[:, :-1, 1]
     ex, ey = v[:, 1:, 0] - ax, v[:, 1:, 1] - ay
     px, py = x[..., None, None] - ax, y[..., None, None] - ay
@@ -82,7 +117,7 @@ def _filaments(p, x, y, radius):
     width = 0.2 * p.dust_size
     cover = jnp.max(jnp.exp(-_safe_div(d2, width * width)), axis=-1)
     cover = jnp.where(width > 0, cover, 0)
-    w = _weights(p.fungus_density, radius, p.filaments, dtype)
+    w = _weights(p.fungus_density, radius, k, dtype)
     strength = jnp.clip(p.dust_opacity, 0, 1) * w
     return jnp.prod(1 - strength * cover, axis=-1)
 

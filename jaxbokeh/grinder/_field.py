@@ -102,6 +102,21 @@ class AbstractHeightField(eqx.Module):
         """(h, t) at points (x, y) (mm) of a surface of clear radius `radius` (mm): height in
         nm and transmission; the dtype of x and y."""
 
+    def height_and_slope(self, x, y, radius) -> tuple[Array, Array, Array, Array]:
+        """(h, dh/dx, dh/dy, t) (nm, nm/mm, 1) at points (x, y) (mm) already of one floating
+        dtype: by default forward-mode autodiff of `evaluate`; a field with a closed-form
+        slope overrides it (`GrinderParams`: its rings)."""
+        return _jvp_slope(lambda x, y: self.evaluate(x, y, radius), x, y)
+
+
+def _jvp_slope(evaluate, x, y):
+    """(h, dh/dx, dh/dy, t) of evaluate(x, y) -> (h, t), by two forward-mode tangents (each
+    output depends only on its own point, so a tangent of ones gives every partial)."""
+    one, zero = jnp.ones_like(x), jnp.zeros_like(x)
+    (h, t), (hx, _) = jax.jvp(evaluate, (x, y), (one, zero))
+    _, (hy, _) = jax.jvp(evaluate, (x, y), (zero, one))
+    return h, hx, hy, t
+
 
 class SinusoidalRing(AbstractHeightField):
     """One sinusoidal ring pattern, h = amplitude sin(2 pi r / period + phase) (nm).
@@ -153,9 +168,9 @@ def analytic_slope(
 ) -> tuple[Float[Array, "*shape"], Float[Array, "*shape"], Float[Array, "*shape"]]:
     """Slopes (dz/dx, dz/dy) of the height error (dimensionless) and the transmission.
 
-    sx = 1e-6 dh/dx, sy = 1e-6 dh/dy with h in nm and x, y in mm, by forward-mode autodiff
-    of `field.evaluate` (each output depends only on its own point, so a tangent of ones
-    gives every point's partial derivative). Finite everywhere, r = 0 included.
+    sx = 1e-6 dh/dx, sy = 1e-6 dh/dy with h in nm and x, y in mm, from
+    `field.height_and_slope` (forward-mode autodiff of `field.evaluate`, or the field's
+    closed form). Finite everywhere, r = 0 included.
     """
     return _analytic_slope(field, jnp.asarray(x), jnp.asarray(y), _leaf(radius))
 
@@ -163,11 +178,5 @@ def analytic_slope(
 @eqx.filter_jit
 def _analytic_slope(field, x, y, radius):
     x, y, _ = _coords(x, y)
-    one, zero = jnp.ones_like(x), jnp.zeros_like(x)
-
-    def f(x, y):
-        return field.evaluate(x, y, radius)
-
-    (_, t), (hx, _) = jax.jvp(f, (x, y), (one, zero))
-    _, (hy, _) = jax.jvp(f, (x, y), (zero, one))
+    _, hx, hy, t = field.height_and_slope(x, y, radius)
     return hx / NM_PER_MM, hy / NM_PER_MM, t

@@ -1,10 +1,11 @@
 """`GrinderParams`: the virtual grinder's parameters as a pytree, and its height field.
 
-h(x, y) = h_rings + h_noise + h_dust (nm), t(x, y) = dust transmission, over a surface of
+h(x, y) = h_rings + h_zones + h_noise + h_dust (nm), t(x, y) = dust transmission, over a surface of
 clear radius R (mm) given at evaluation, so one set of parameters serves every asphere of
 a lens (ring count and pools are per surface; the pattern scales with R). The components
 and their formulas: `_rings` (circles, radial profile, spacing irregularity, angular
-jitter), `_noise` (polishing noise), `_dust` (dust blobs, fungus filaments, images).
+jitter), `_zones` (explicit zonal rings in normalised pupil radius), `_noise` (polishing
+noise), `_dust` (dust blobs, fungus filaments, images).
 Thesis: Joo 2016, Section 4, Fig. 4.
 """
 
@@ -18,9 +19,10 @@ import jax.random as jr
 from jaxtyping import Array, Float, PRNGKeyArray
 
 from jaxbokeh.grinder._dust import dust
-from jaxbokeh.grinder._field import AbstractHeightField, _cast, _coords, _leaf
+from jaxbokeh.grinder._field import AbstractHeightField, _cast, _coords, _jvp_slope, _leaf
 from jaxbokeh.grinder._noise import value_noise
-from jaxbokeh.grinder._rings import ring_height
+from jaxbokeh.grinder._rings import ring_height, ring_height_and_slope
+from jaxbokeh.grinder._zones import zone_height, zone_height_and_slope
 
 __all__ = ["GrinderParams", "PARAM_LIMITS", "ParamLimit"]
 
@@ -40,16 +42,20 @@ class ParamLimit(NamedTuple):
 # the limits of every `GrinderParams.__init__` keyword but `seed` and `key` (which a config
 # gives as `grinder.seed`); tests/test_render_config.py checks that the two sets agree
 PARAM_LIMITS: dict[str, ParamLimit] = {
-    "rings": ParamLimit(1, 2000, "int"),
+    "rings": ParamLimit(1, 2000, "int"),  # GrinderParams takes 0 (no rings), configs not
     "ring_amplitude": ParamLimit(0.0, 1000.0, "float", "nm"),
     "ring_profile": ParamLimit(-100.0, 100.0, "floats"),
     "ring_width": ParamLimit(0.0, 100.0, "float", open_low=True),  # of the ring spacing
+    "ring_spacing": ParamLimit(0.0, 10.0, "float", open_low=True),  # of R / rings
     "spacing_irregularity": ParamLimit(0.0, 10.0, "float"),
     "amplitude_irregularity": ParamLimit(0.0, 10.0, "float"),
     "jitter_amplitude": ParamLimit(0.0, 10.0, "float", "mm"),
     "jitter_harmonics": ParamLimit(1, 64, "ints"),  # cycles per turn
     "jitter_spectrum": ParamLimit(0.0, 1000.0, "floats"),
     "jitter_coherence": ParamLimit(0.0, 1.0, "float"),
+    "zone_radii": ParamLimit(0.0, 2.0, "floats"),  # of the clear radius R
+    "zone_amplitudes": ParamLimit(-1000.0, 1000.0, "floats", "nm"),
+    "zone_widths": ParamLimit(0.0, 1.0, "floats"),  # Gaussian sigma, of R
     "noise_level": ParamLimit(0.0, 1000.0, "float", "nm"),
     "noise_cells": ParamLimit(1, 4096, "int"),
     "dust_density": ParamLimit(0.0, 10.0, "float", "1/mm^2"),
@@ -80,19 +86,33 @@ class GrinderParams(AbstractHeightField):
     20, ring_width 0.35, noise_level 2, dust_density 0.03, fungus_density 0.004.
 
     Rings (`_rings`):
-      rings (static int, 80): number of grinding circles (the thesis draws 50 to 120).
+      rings (static int, 80): number of grinding circles (the thesis draws 50 to 120);
+        0: no rings at all (a static zero: nothing of the ring sum is computed, which a
+        zero `ring_amplitude`, a traced number, cannot skip; a config's smallest, 1 ring
+        of amplitude 0, costs one Gaussian per point).
       ring_amplitude (nm, 2): peak height A of a ring.
       ring_profile ((k,), (0.4, 0.6)): radial amplitude profile P(u) = sum_k p_k u^k,
         u = r / R (default: rings grow from 0.4 A at the centre to A at the rim).
-      ring_width (0.8): Gaussian sigma of a ring, as a fraction of the mean spacing R / N
+      ring_width (0.8): Gaussian sigma of a ring, as a fraction of the mean spacing s R / N
         (neighbouring rings overlap: the irregular spacing and amplitudes make the rings).
-      spacing_irregularity (0.6): ring radii are displaced by U(-1/2, 1/2) x this x spacing.
+      ring_spacing (1.0): s, the mean ring spacing in units of R / N (continuous, so the
+        spacing is fittable with N static): r_i = R (1 - s (i + 1/2 + q delta_i) / N).
+        s < 1 leaves the rim zone r > R (1 - s / 2N) without rings; s > 1 pushes the
+        innermost rings through the centre: a ring of negative nominal radius is kept
+        as the Gaussian of r it is, so only its tail shows and it fades out continuously.
+      spacing_irregularity (0.6): q, ring radii are displaced by U(-1/2, 1/2) x q x spacing.
       amplitude_irregularity (0.3): relative RMS ring-to-ring amplitude scatter.
       jitter_amplitude (mm, 0.06): RMS radial swing of a ring.
       jitter_harmonics (static tuple of ints, (1, 2, 3, 5)): angular frequencies of the
         swing, cycles per turn (integers: the field is continuous across theta = +-pi).
       jitter_spectrum ((M,), (1, 0.5, 0.3, 0.15)): relative weight of each harmonic.
       jitter_coherence (0.8): ring-to-ring correlation of the swing, in [0, 1].
+    Zones (`_zones`; telescope zonal errors, empty by default):
+      zone_radii ((K,), ()): zone centres rho_k, fractions of the clear radius R.
+      zone_amplitudes ((K,) nm, ()): zone heights a_k (signed).
+      zone_widths ((K,), ()): Gaussian sigma w_k of each zone, a fraction of R; the zones
+        add sum_k a_k exp(-(r / R - rho_k)^2 / (2 w_k^2)). The three have one length K
+        (static: no zones cost nothing).
     Noise (`_noise`):
       noise_level (nm, 0.1): RMS of the polishing noise lattice. Its curvature, not its
         height, shows in bokeh: at 0.3 nm it mottles a rendered texture (pixel std of
@@ -119,11 +139,15 @@ class GrinderParams(AbstractHeightField):
     ring_amplitude: Float[Array, ""]
     ring_profile: Float[Array, " k"]
     ring_width: Float[Array, ""]
+    ring_spacing: Float[Array, ""]
     spacing_irregularity: Float[Array, ""]
     amplitude_irregularity: Float[Array, ""]
     jitter_amplitude: Float[Array, ""]
     jitter_spectrum: Float[Array, " harmonics"]
     jitter_coherence: Float[Array, ""]
+    zone_radii: Float[Array, " zones"]
+    zone_amplitudes: Float[Array, " zones"]
+    zone_widths: Float[Array, " zones"]
     noise_level: Float[Array, ""]
     dust_density: Float[Array, ""]
     fungus_density: Float[Array, ""]
@@ -146,12 +170,16 @@ class GrinderParams(AbstractHeightField):
         ring_amplitude=2.0,
         ring_profile=(0.4, 0.6),
         ring_width=0.8,
+        ring_spacing=1.0,
         spacing_irregularity=0.6,
         amplitude_irregularity=0.3,
         jitter_amplitude=0.06,
         jitter_harmonics: tuple[int, ...] = (1, 2, 3, 5),
         jitter_spectrum=(1.0, 0.5, 0.3, 0.15),
         jitter_coherence=0.8,
+        zone_radii=(),
+        zone_amplitudes=(),
+        zone_widths=(),
         noise_level=0.1,
         noise_cells: int = 256,
         dust_density=0.003,
@@ -166,7 +194,7 @@ class GrinderParams(AbstractHeightField):
         seed: int = 0,
         key=None,
     ):
-        self.rings = _count("rings", rings, 1)
+        self.rings = _count("rings", rings, 0)
         harmonics = tuple(jitter_harmonics)
         for m in harmonics:
             _count("jitter_harmonics[...]", m, 1)
@@ -180,6 +208,7 @@ class GrinderParams(AbstractHeightField):
         if self.ring_profile.ndim != 1:
             raise ValueError(f"ring_profile must be a vector, got shape {self.ring_profile.shape}")
         self.ring_width = _leaf(ring_width)
+        self.ring_spacing = _leaf(ring_spacing)
         self.spacing_irregularity = _leaf(spacing_irregularity)
         self.amplitude_irregularity = _leaf(amplitude_irregularity)
         self.jitter_amplitude = _leaf(jitter_amplitude)
@@ -190,6 +219,13 @@ class GrinderParams(AbstractHeightField):
                 f"got shape {self.jitter_spectrum.shape}"
             )
         self.jitter_coherence = _leaf(jitter_coherence)
+        zones = [jnp.atleast_1d(_leaf(v)) for v in (zone_radii, zone_amplitudes, zone_widths)]
+        if any(z.ndim != 1 for z in zones) or len({z.shape for z in zones}) != 1:
+            raise ValueError(
+                "zone_radii, zone_amplitudes and zone_widths must be vectors of one length, "
+                f"got shapes {[z.shape for z in zones]}"
+            )
+        self.zone_radii, self.zone_amplitudes, self.zone_widths = zones
         self.noise_level = _leaf(noise_level)
         self.dust_density = _leaf(dust_density)
         self.fungus_density = _leaf(fungus_density)
@@ -212,6 +248,29 @@ class GrinderParams(AbstractHeightField):
         x, y, dtype = _coords(x, y)
         p = _cast(self, dtype)
         r = jnp.asarray(radius).astype(dtype)
-        h = ring_height(p, x, y, r) + value_noise(p, x, y, r)
+        h = value_noise(p, x, y, r)
+        if p.rings:
+            h = ring_height(p, x, y, r) + h
+        if p.zone_radii.shape[0]:
+            h = h + zone_height(p, x, y, r)
         dh, t = dust(p, x, y, r)
         return h + dh, t
+
+    def height_and_slope(self, x, y, radius):
+        """(h, dh/dx, dh/dy, t): the rings' slope in closed form (`ring_height_and_slope`),
+        the noise's and the dust's by forward-mode autodiff."""
+        x, y, dtype = _coords(x, y)
+        p = _cast(self, dtype)
+        r = jnp.asarray(radius).astype(dtype)
+
+        def rest(x, y):
+            dh, t = dust(p, x, y, r)
+            return value_noise(p, x, y, r) + dh, t
+
+        h, hx, hy, t = _jvp_slope(rest, x, y)
+        for part, on in ((ring_height_and_slope, p.rings), (zone_height_and_slope,
+                                                            p.zone_radii.shape[0])):  # fmt: skip
+            if on:
+                a, ax, ay = part(p, x, y, r)
+                h, hx, hy = h + a, hx + ax, hy + ay
+        return h, hx, hy, t

@@ -277,15 +277,20 @@ def sparse_normal_map(field: AbstractHeightField, radius, resolution: int, dtype
 def suggested_resolution(field: AbstractHeightField, nodes_per_sigma: float = 4.0) -> int:
     """A texture resolution n that resolves `field` (outside jit: reads concrete values).
 
-    For `GrinderParams`: nodes_per_sigma nodes per ring sigma = ring_width R / N, i.e.
-    n = ceil(2 N nodes_per_sigma / ring_width) + 1 (independent of R), and at least four
+    For `GrinderParams`: nodes_per_sigma nodes per ring sigma = ring_width s R / N (s:
+    ring_spacing), i.e. n = ceil(2 N nodes_per_sigma / (ring_width s)) + 1 (independent of
+    R), as many per zone sigma (zone_widths R: n = 2 nodes_per_sigma / w + 1), at least four
     nodes per noise cell; 1024 for the defaults (set by the noise lattice; 2048 at
     ring_width 0.35). Other fields: 1025.
     """
     rings, width = getattr(field, "rings", None), getattr(field, "ring_width", None)
     if rings is None or width is None:
         return 1025
-    n = math.ceil(2 * rings * nodes_per_sigma / max(float(width), 1e-3)) + 1
+    spacing = float(getattr(field, "ring_spacing", 1.0))
+    n = math.ceil(2 * rings * nodes_per_sigma / max(float(width) * spacing, 1e-3)) + 1
+    zones = [float(w) for w in getattr(field, "zone_widths", ()) if float(w) > 0]
+    if zones:
+        n = max(n, math.ceil(2 * nodes_per_sigma / max(min(zones), 1e-4)) + 1)
     n = max(n, 4 * getattr(field, "noise_cells", 0) + 1)
     return int(2 ** math.ceil(math.log2(n - 1)))
 
