@@ -153,6 +153,21 @@ def test_solvers_agree_on_the_linear_case(scene, render, solver):
     assert res.values["background"] == pytest.approx(ref.values["background"], abs=1e-6)
 
 
+def test_image_start_and_multi_start(scene, render):
+    # exposure and background left "fit" (not in free): started from the flux and the
+    # border, then fitted; three starts find the same (linear) minimum
+    rng = np.random.default_rng(5)
+    target = 2.5 * render + 0.03 + 0.01 * rng.normal(size=render.shape)
+    spec = FitSpec(free=(), observation=ObservationSpec(clip=1e6), starts=3, spread=0.5,
+                   schedule=(Stage(RAYS, 1, 30),))  # fmt: skip
+    res = fit(scene, target, spec, sigma=np.full(render.shape, 0.01))
+    assert res.names == ("exposure", "background")
+    assert res.init["exposure"] == pytest.approx(2.5, rel=0.05)
+    assert res.init["background"] == pytest.approx(0.03, abs=0.005)
+    assert res.values["exposure"] == pytest.approx(2.5, rel=0.01)
+    assert res.converged and res.fixed["shift_x_px"] == 0.0 and res.fixed["scale"] == 1.0
+
+
 def test_unknown_and_bad_paths(scene, render):
     for path, words in [("aperture.radius", ["unknown", "aperture.radius_mm", "valid paths"]),
                         ("aperture.blades", ["not a continuous"]),
