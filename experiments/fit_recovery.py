@@ -251,7 +251,11 @@ def merged(cfg):
                               clean=None) for lens in cfg["lenses"]}  # fmt: skip
     seen = set()
     for d in cfg["merge"]:
-        part = json.loads((common.ROOT / d / "fit_recovery_partial.json").read_text())
+        path = common.ROOT / d / "fit_recovery_partial.json"
+        if not path.is_file():
+            common.log(f"merge: {d}: no fit_recovery_partial.json (that run fitted nothing)")
+            continue
+        part = json.loads(path.read_text())
         for lens, recs in part["solver_runs"].items():
             for r in recs:
                 if lens in out and (lens, r["seed"], r["solver"], "s") not in seen:
