@@ -230,6 +230,11 @@ def run(cfg):
                 rays=scene.rays, map_resolution=scene.grinder.resolution, alpha=cfg["alpha"],
                 dtype=cfg["dtype"], free=names, truth={k: float(v) for k, v in moved.items()},
                 nuisance=nuisance)  # fmt: skip
+    return scene, target, info, rows, np.asarray(x0).tolist()
+
+
+def run_fit(scene, target, cfg):
+    """The whole fit's numbers (None when the config says `fit: false`)."""
     fit_out = None
     if cfg["fit"]:
         res, wall, steps = _fit(scene, target, cfg)
@@ -239,13 +244,17 @@ def run(cfg):
                        condition=res.condition, first_step_s=steps[0]["t"] if steps else None,
                        loss=list(res.loss))  # fmt: skip
         common.log(f"fit: {wall:.1f} s, {res.steps} steps, {res.reason}")
-    return info, rows, fit_out, np.asarray(x0).tolist()
+    return fit_out
 
 
 def main(argv=None) -> int:
     run_ = common.start("bench_fit", DEFAULTS, argv, __doc__)
     cfg = run_.config
-    info, rows, fit_out, x0 = run(cfg)
+    scene, target, info, rows, x0 = run(cfg)
+    # the timings first (a long fit that fails or is stopped still leaves them)
+    meta = run_.metadata(config=cfg)
+    run_.write_json("bench_fit.json", dict(scene=info, rows=rows, fit=None, x0=x0, meta=meta))
+    fit_out = run_fit(scene, target, cfg)
     meta = run_.metadata(config=cfg)
     run_.write_json("bench_fit.json", dict(scene=info, rows=rows, fit=fit_out, x0=x0, meta=meta))
     table = common.table(
@@ -269,7 +278,8 @@ def main(argv=None) -> int:
         *table,
         "",
         "trace + raster + frft + observe against the residual: the forward's parts (each "
-        "jitted alone; the residual also scatters the image and weighs it).",
+        "jitted alone; the residual also scatters the image and weighs it). The raster's "
+        "compile column is 0: it was compiled while preparing its input image.",
     ]
     if fit_out is not None:
         stages = "; ".join(f"{h['rays']}^2 rays bin {h['bin']}: {h['steps']} steps "
