@@ -34,6 +34,7 @@ DEFAULTS = dict(
     max_steps=None,  # solver steps per stage for every fit (null: each config's)
     agree_sigma=2.0,  # ring radii agree when |r1 - r2| <= this x the combined stderr
     stem="fit_decam",  # output names: STEM.json, STEM.md, STEM.png
+    baseline=None,  # an earlier STEM.json whose no-rings fits serve where no_rings is omitted
 )
 ZONE = re.compile(r"^grinder\.zone_radii\[(\d+)\]$")
 LABEL = "telescope defocused star"
@@ -190,8 +191,10 @@ def figure(path, large, small) -> None:
         row[1].set_title(f"model with rings (SSIM {f['ssim']:.3f})")
         row[2].imshow(f["_residual"], cmap="RdBu_r", vmin=-5, vmax=5)
         row[2].set_title(f"residual / sigma (chi2/dof {f['chi2_dof']:.3g})")
-        for img, lab in ((f["_target"], "target"), (f["_model"], "model, rings"),
-                         (g["_model"], "model, no rings")):  # fmt: skip
+        curves = [(f["_target"], "target"), (f["_model"], "model, rings")]
+        if g is not None:
+            curves.append((g["_model"], "model, no rings"))
+        for img, lab in curves:
             r, p = _profile(img, f["_mask"])
             row[3].plot(r, p, label=lab)
         row[3].set_xlabel("radius (px of the fitted grid)")
@@ -221,7 +224,19 @@ def figure(path, large, small) -> None:
     plt.close(fig)
 
 
-def _public(fit: dict) -> dict:
+def _baseline(path, name):
+    """The no-rings fit of stamp `name` from an earlier run's JSON (None if absent)."""
+    import json
+
+    if path is None or not _path(path).is_file():
+        return None
+    large = json.loads(_path(path).read_text()).get("large", {})
+    return large.get(name, {}).get("none")
+
+
+def _public(fit: dict | None) -> dict | None:
+    if fit is None:
+        return None
     return {k: v for k, v in fit.items() if not k.startswith("_")}
 
 
@@ -290,11 +305,16 @@ def main(argv=None) -> None:
         name = item["name"]
         common.log(f"{name}: with rings")
         rings = fit_one(item["rings"], max_steps=cfg["max_steps"])
-        common.log(f"{name}: without rings")
-        none = fit_one(item["no_rings"], max_steps=cfg["max_steps"])
+        none = None
+        if item.get("no_rings"):
+            common.log(f"{name}: without rings")
+            none = fit_one(item["no_rings"], max_steps=cfg["max_steps"])
         large[name] = dict(rings=rings, none=none)
-        comps[name] = compare(rings, none)
         radii[name] = ring_radii(rings)
+    for name, pair in large.items():
+        none = pair["none"] or _baseline(cfg["baseline"], name)
+        if none is not None:
+            comps[name] = compare(pair["rings"], none)
     names = list(radii)
     agree = (agreement(radii[names[0]], radii[names[1]], cfg["agree_sigma"])
              if len(names) >= 2 else [])  # fmt: skip

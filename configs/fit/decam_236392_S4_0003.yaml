@@ -18,6 +18,6 @@ free:
   - {path: grinder.ring_width, init: 0.25, bounds: [0.05, 1.0]}
 defocus_sign: {header: EXTNAME, map: {S4: 1, S25: -1}}
 solver: levenberg_marquardt
-max_steps: 10
+max_steps: 25
 schedule: [{rays: 128, bin: 2}]   # 128 x 128 px, 128^2 rays: one stage (2 loaded CPU cores: the
                                   # compile and the Jacobian columns dominate)
