@@ -182,7 +182,7 @@ class FitResult:
     Gauss-Newton matrix cannot give has stderr inf and is named in `degenerate`).
 
     values / stderr: every fitted name (scene paths and nuisance names) -> float;
-    fixed: the nuisance values that were held fixed (or initialised from the image);
+    fixed: the nuisance values that were held fixed (fitted ones start from `init`);
     names, correlation: the order of the fitted names and their correlation matrix;
     converged, reason: whether the solver met its tolerance, and why it stopped;
     steps: solver steps over all stages; loss: the loss (0.5 sum r^2) after each step;
