@@ -296,21 +296,11 @@ def _markdown(large, comps, radii, agree, small, notes) -> list[str]:
     return lines
 
 
-def main(argv=None) -> None:
-    run = common.start("fit_decam", DEFAULTS, argv, __doc__)
+def _write(run, large, radii, small) -> None:
+    """Every output from the fits so far (rewritten after each fit: a run cut short keeps
+    what it finished)."""
     cfg = run.config
-    run.out_dir.mkdir(parents=True, exist_ok=True)
-    large, comps, radii = {}, {}, {}
-    for item in cfg["large"]:
-        name = item["name"]
-        common.log(f"{name}: with rings")
-        rings = fit_one(item["rings"], max_steps=cfg["max_steps"])
-        none = None
-        if item.get("no_rings"):
-            common.log(f"{name}: without rings")
-            none = fit_one(item["no_rings"], max_steps=cfg["max_steps"])
-        large[name] = dict(rings=rings, none=none)
-        radii[name] = ring_radii(rings)
+    comps = {}
     for name, pair in large.items():
         none = pair["none"] or _baseline(cfg["baseline"], name)
         if none is not None:
@@ -318,11 +308,6 @@ def main(argv=None) -> None:
     names = list(radii)
     agree = (agreement(radii[names[0]], radii[names[1]], cfg["agree_sigma"])
              if len(names) >= 2 else [])  # fmt: skip
-    small = []
-    for stamp in cfg["small_stamps"]:
-        common.log(f"64 px: {pathlib.Path(stamp).name}")
-        small.append(fit_one(cfg["small_config"], target=_path(stamp),
-                             max_steps=cfg["max_steps"]))  # fmt: skip
     notes = resolution_note(small[0]) if small else {}
     stem = cfg["stem"]
     figure(run.path(f"{stem}.png"), large, small)
@@ -335,6 +320,28 @@ def main(argv=None) -> None:
     ))  # fmt: skip
     run.write_markdown(f"{stem}.md", _markdown(large, comps, radii, agree, small, notes))
     common.log(f"wrote {run.path(stem + '.json')}, .md, .png")
+
+
+def main(argv=None) -> None:
+    run = common.start("fit_decam", DEFAULTS, argv, __doc__)
+    cfg = run.config
+    run.out_dir.mkdir(parents=True, exist_ok=True)
+    large, radii, small = {}, {}, []
+    for item in cfg["large"]:
+        name = item["name"]
+        common.log(f"{name}: with rings")
+        large[name] = dict(rings=fit_one(item["rings"], max_steps=cfg["max_steps"]), none=None)
+        radii[name] = ring_radii(large[name]["rings"])
+        _write(run, large, radii, small)
+        if item.get("no_rings"):
+            common.log(f"{name}: without rings")
+            large[name]["none"] = fit_one(item["no_rings"], max_steps=cfg["max_steps"])
+            _write(run, large, radii, small)
+    for stamp in cfg["small_stamps"]:
+        common.log(f"64 px: {pathlib.Path(stamp).name}")
+        small.append(fit_one(cfg["small_config"], target=_path(stamp),
+                             max_steps=cfg["max_steps"]))  # fmt: skip
+        _write(run, large, radii, small)
 
 
 if __name__ == "__main__":
