@@ -2,10 +2,12 @@
 # exposure 236392 with and without rings, then 64 x 64 stamps of both focus CCDs (S4, S25).
 # Paths relative to the repository root. About an hour on 2 loaded CPU cores (each distinct
 # fit compiles for minutes).
+# rings: the two zonal rings (*_zones.yaml: radii with standard errors); the seed-drawn
+# grinder rings (decam_236392_S4_000?.yaml: amplitude and width only) are another ring model.
 large:
-  - {name: S4.0003, rings: configs/fit/decam_236392_S4_0003.yaml,
+  - {name: S4.0003, rings: configs/fit/decam_236392_S4_0003_zones.yaml,
      no_rings: configs/fit/decam_236392_S4_0003_norings.yaml}
-  - {name: S4.0001, rings: configs/fit/decam_236392_S4_0001.yaml,
+  - {name: S4.0001, rings: configs/fit/decam_236392_S4_0001_zones.yaml,
      no_rings: configs/fit/decam_236392_S4_0001_norings.yaml}
 small_config: configs/fit/decam_64px.yaml
 small_stamps:
@@ -17,4 +19,6 @@ small_stamps:
   - configs/fit/data/decam_donut/DECam_00804541.S25.0126.stamp.fits
 max_steps: null     # solver steps per stage (null: each fit config's)
 agree_sigma: 2.0    # ring radii agree within this many combined standard errors
-out_dir: figures    # fit_decam.json, fit_decam.md, fit_decam.png
+baseline: null      # an earlier run's JSON for no-rings fits left out here
+stem: fit_decam     # figures/fit_decam.json, .md, .png
+out_dir: figures
