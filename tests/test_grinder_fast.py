@@ -42,7 +42,8 @@ ADVERSARIAL = {
 
 def _rings(**kw) -> GrinderParams:
     base = dict(rings=24, ring_amplitude=15.0, noise_level=0.0, dust_density=0.0,
-                jitter_harmonics=(1, 2, 7), jitter_spectrum=(1.0, 0.6, 0.4))  # fmt: skip
+                ring_profile=(0.4, 0.3, 0.3), jitter_harmonics=(1, 2, 7),
+                jitter_spectrum=(1.0, 0.6, 0.4))  # fmt: skip
     return GrinderParams(**(base | kw))
 
 
@@ -71,7 +72,7 @@ def test_closed_form_ring_slope_equals_autodiff(case):
 
 
 def test_zero_width_rings_have_zero_slope():
-    x, y = _points(50)
+    x, y = _points()  # the shapes above: no new compilation
     sx, sy, _ = analytic_slope(_rings(ring_width=0.0), x, y, R)
     assert np.all(np.asarray(sx) == 0) and np.all(np.asarray(sy) == 0)
 
