@@ -853,7 +853,7 @@ def test_huge_integer_is_a_problem_not_an_overflow(tmp_path):
     e = _error(_write(tmp_path, text))
     (problem,) = e.problems
     assert problem.startswith("surfaces[0].radius: expected a finite number, got 10000")
-    assert problem.endswith("... (401 characters)")
+    assert problem.endswith("0 (401 characters)") and "..." in problem  # head and tail kept
 
 
 def test_numbers_beyond_float32_are_refused(tmp_path):

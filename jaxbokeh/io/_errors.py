@@ -24,11 +24,13 @@ class OutputError(InputError):
 
 
 def show_value(value, limit: int = MAX_SHOWN) -> str:
-    """`repr(value)` cut to `limit` characters (with the full length said when cut)."""
+    """`repr(value)` cut to `limit` characters (with the full length said when cut): the
+    head and the tail are kept, so a long path still shows its file name."""
     try:
         text = repr(value)
     except Exception:  # a value whose repr fails is still reported
         text = f"<{type(value).__name__}>"
     if len(text) <= limit:
         return text
-    return f"{text[: limit - 3]}... ({len(text)} characters)"
+    tail = max(0, (limit - 3) // 3)
+    return f"{text[: limit - 3 - tail]}...{text[len(text) - tail:]} ({len(text)} characters)"
