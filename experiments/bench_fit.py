@@ -16,9 +16,11 @@ Timed, each jit-compiled, alternating for `repeat` rounds after a compile call e
 * jvp: `jax.jvp` of r along one direction (what Levenberg-Marquardt's inner solve costs
   per Jacobian column);
 * jacobian: `jax.jacfwd` of r (all free parameters at once);
-* the forward's parts: trace (entrance grid + `jaxbokeh.trace` with the grinder's normal
-  maps), raster (`jaxbokeh.render.rasterize` of that trace), frft (`jaxbokeh.fourier.
-  ringing`), observe (`jaxbokeh.fitting.observe`): shares of the residual's time.
+* the forward's parts: maps (the grinder's normal maps, `Grinder.surfaces_for`: the render
+  builds them on every call, since they depend on the grinder parameters), trace (entrance
+  grid + `jaxbokeh.trace` on maps built beforehand), raster (`jaxbokeh.render.rasterize`
+  of that trace), frft (`jaxbokeh.fourier.ringing`), observe (`jaxbokeh.fitting.observe`):
+  shares of the residual's time.
 
 Then `jaxbokeh.fitting.fit` from the scene's own values (the `schedule` stages), its wall
 time including compilation, steps and final loss.
@@ -115,6 +117,7 @@ def _call(fn, *args):
 
 def _pieces(scene, free, target, sigma):
     """The jitted functions to time: name -> (fn, args)."""
+    import equinox as eqx
     import jax
     import jax.numpy as jnp
     import numpy as np
@@ -164,6 +167,7 @@ def _pieces(scene, free, target, sigma):
             "residual": (jax.jit(residual), (x0,)),
             "jvp": (jax.jit(lambda x: jax.jvp(residual, (x,), (direction,))), (x0,)),
             "jacobian": (jax.jit(jax.jacfwd(residual)), (x0,)),
+            "maps": (eqx.filter_jit(lambda s: s.grinder.surfaces_for(s.focused_lens())), (scene,)),
             "trace": (jax.jit(lambda: traced(0)[:3]), ()),
             "raster": (raw, (pos, wts, ok)),
             "frft": (jax.jit(lambda im: ringing(im, alpha, pad=scene.frft.pad)), (image,)),
@@ -247,6 +251,11 @@ def run_fit(scene, target, cfg):
     return fit_out
 
 
+def _rest(rows) -> float:
+    share = {r["part"]: r["share_of_residual"] for r in rows}
+    return 1.0 - sum(share.get(k, 0.0) for k in ("maps", "trace", "raster", "frft", "observe"))
+
+
 def main(argv=None) -> int:
     run_ = common.start("bench_fit", DEFAULTS, argv, __doc__)
     cfg = run_.config
@@ -277,7 +286,9 @@ def main(argv=None) -> int:
         "",
         *table,
         "",
-        "trace + raster + frft + observe against the residual: the forward's parts (each "
+        f"Parts not listed (residual minus maps, trace, raster, frft, observe): "
+        f"{_rest(rows):.2f} x the residual. "
+        "maps + trace + raster + frft + observe against the residual: the forward's parts (each "
         "jitted alone; the residual also scatters the image and weighs it). The raster's "
         "compile column is 0: it was compiled while preparing its input image.",
     ]
