@@ -73,6 +73,7 @@ DEFAULTS = dict(
     within=[0.05, 0.10],  # the goal: median within 5%, 90% of seeds within 10%
     degenerate_weight=0.3,
     time_budget_s=None,  # per lens (None: every seed)
+    note=[],  # lines added to both reports (what the run could not show)
     merge=[],  # directories of earlier runs' fit_recovery_partial.json: report them, fit nothing
     x64=True,  # the reference traces in float64
 )
@@ -516,8 +517,9 @@ def main(argv=None) -> int:
     if cfg["merge"]:
         notes += ["", "Merged from the runs in " + ", ".join(f"`{d}`" for d in cfg["merge"])
                   + " (the same targets and starts: seeded per lens and seed)."]  # fmt: skip
-    run_.write_markdown("fit_recovery.md", _md_recovery(summary, cfg, meta, notes))
-    run_.write_markdown("fit_solvers.md", _md_solvers(table, cfg, meta))
+    extra = ["", *cfg["note"]] if cfg["note"] else []
+    run_.write_markdown("fit_recovery.md", _md_recovery(summary, cfg, meta, notes) + extra)
+    run_.write_markdown("fit_solvers.md", _md_solvers(table, cfg, meta) + extra)
     recovery_figure(result, run_.path("fit_recovery.png"))
     if table:
         solver_figure(table, run_.path("fit_solvers.png"))
