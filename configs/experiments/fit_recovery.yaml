@@ -18,7 +18,7 @@ solver_seeds: 5            # seeds per lens fitted by every solver
 max_steps: 40
 rays: 256                  # the fitted model (256^2 rays, 128 px, 256^2 normal maps)
 oversample: 4              # the target: 1024^2 rays
-dtype: float64            # float32 under x64 trips the fit (see fit_recovery.md)
+dtype: float64            # float32 with x64 on: fit LM fails (lineax: float32 residuals, float64 vector)
 camera: {peak_electrons: [2000.0, 20000.0], background_electrons: 20.0,
          read_noise_electrons: 5.0, saturated_fraction: 0.05, max_shift_px: 0.5,
          rotation_deg: 1.0}
