@@ -231,6 +231,12 @@ def test_grinder_limits_are_accepted_by_grinder_params(tmp_path, end):
             params["jitter_spectrum"] = [1.0]
         if key == "jitter_spectrum":  # one weight per default harmonic
             params[key] = params[key] * len(rc._GRINDER_DEFAULTS["jitter_harmonics"])
+        zones = ("zone_radii", "zone_amplitudes", "zone_widths")
+        if key in zones:  # the zonal rings come as vectors of one length
+            for z in zones:
+                if z != key:  # the others at their low ends, as vectors of the same length
+                    lz = PARAM_LIMITS[z]
+                    params[z] = _at(lz, lz.low + 1e-3 if lz.open_low else lz.low) * len(params[key])
         text = f"lens: {RF50}\ngrinder: {{params: {params}}}\n".replace("'", "")
         read = load_render_config(_write(tmp_path, text)).grinder.params
         assert read[key] == (tuple(params[key]) if isinstance(params[key], list) else params[key])
