@@ -130,11 +130,16 @@ class _Problem:
         return jnp.asarray(tb, self.dtype), jnp.asarray(w, self.dtype)
 
     def residual_fn(self, rays: int, b: int, affine: bool = False):
+        out = jnp.result_type(float)  # the solver's dtype (float64 under x64)
+
         def fn(u, args):
             t, w = args
+            # the render runs in the scene's dtype; the solver's vectors stay in the default
+            # float dtype (lineax wants one dtype in y, the residual and the operator)
+            u = u.astype(self.dtype)
             x = {f.name: (f.init + f.scale * u[i]) if affine else f.to_physical(u[i])
                  for i, f in enumerate(self.free)}  # fmt: skip
-            return ((t - self.model(x, rays, b)) * w).reshape(-1)
+            return ((t - self.model(x, rays, b)) * w).reshape(-1).astype(out)
 
         return fn
 
@@ -343,6 +348,7 @@ def fit(
         for st in schedule:
             p.render({}, st.rays)
     affine = spec.solver == "lbfgsb"
+    solve_dtype = jnp.result_type(float)  # y and the residual (cast to the scene's inside)
     solvers = []
     for st in schedule:
         args = p.arrays(st.bin)
@@ -350,9 +356,9 @@ def fit(
         if affine:
             lo = [(-1e12 if f.bounds is None else (f.bounds[0] - f.init) / f.scale) for f in p.free]
             hi = [(1e12 if f.bounds is None else (f.bounds[1] - f.init) / f.scale) for f in p.free]
-            bounds = (jnp.asarray(lo, p.dtype), jnp.asarray(hi, p.dtype))
+            bounds = (jnp.asarray(lo, solve_dtype), jnp.asarray(hi, solve_dtype))
         fn = p.residual_fn(st.rays, st.bin, affine)
-        solvers.append((st, args, make_solver(spec.solver, fn, int(args[0].size), p.dtype,
+        solvers.append((st, args, make_solver(spec.solver, fn, int(args[0].size), solve_dtype,
                                               rtol=spec.rtol, atol=spec.atol,
                                               bounds=bounds)))  # fmt: skip
 
@@ -368,11 +374,11 @@ def fit(
 
     best = None
     for k, x0 in enumerate(_starts(p.free, spec)):
-        u = jnp.asarray(internal(x0), p.dtype)
+        u = jnp.asarray(internal(x0), solve_dtype)
         losses, history, reason = [], [], "max_steps"
         for i, (st, args, solver) in enumerate(solvers):
             run = solver.run(u, args, st.max_steps, progress, stage=i, start=k)
-            u = jnp.asarray(run.y, p.dtype)
+            u = jnp.asarray(run.y, solve_dtype)
             losses += run.loss
             reason = run.reason
             history.append({"rays": st.rays, "bin": st.bin, "steps": len(run.loss),
