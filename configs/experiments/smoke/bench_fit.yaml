@@ -4,8 +4,7 @@ pixels: 24
 rays: 24
 resolution: 32
 schedule:
-  - {rays: 16, bin: 2, max_steps: 2}
-  - {rays: 24, bin: 1, max_steps: 2}
+  - {rays: 24, bin: 1, max_steps: 2}   # one stage: each stage compiles its own step
 repeat: 1
 fit: true
 out_dir: build/smoke
