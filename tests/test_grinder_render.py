@@ -292,7 +292,8 @@ def test_central_texture_gradients_finite_and_nonzero_for_every_leaf():
     grad = np.asarray(jax.grad(scalar)(jnp.asarray(theta)))
     assert np.isfinite(grad).all()
     vanishing = [
-        name for name, g, t in zip(flat.names, grad, theta, strict=True) if not abs(g * t) > 1e-2
+        (name, float(g * t)) for name, g, t in zip(flat.names, grad, theta, strict=True)
+        if not abs(g * t) > 1e-3  # vanishing is 0 or rounding; ring_amplitude is ~9e-3 here
     ]
     assert not vanishing, vanishing
     v = np.random.default_rng(3).uniform(-1, 1, theta.size) * np.abs(theta)

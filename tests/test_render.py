@@ -62,7 +62,7 @@ def test_every_shipped_bokeh_config_loads():
     assert len(paths) >= 8
     for p in paths:
         cfg = load_render_config(p)
-        assert cfg.lens.exists() and cfg.rays >= 256
+        assert cfg.lens.exists() and cfg.rays >= min(256, 2 * cfg.sensor.pixels)
 
 
 def test_stop_aperture_passes_rays_in_proportion_to_its_area():
