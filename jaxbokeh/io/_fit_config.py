@@ -85,7 +85,15 @@ from jaxbokeh.io._render_config_blocks import (
     _solver,
     _window,
 )
-from jaxbokeh.io._render_config_checks import _Check, _name, _number, _resolve, _unknown, _within
+from jaxbokeh.io._render_config_checks import (
+    _Check,
+    _name,
+    _number,
+    _read_top,
+    _resolve,
+    _unknown,
+    _within,
+)
 from jaxbokeh.io._render_config_schema import (
     _SUB,
     MAX_PROBLEMS_SHOWN,
@@ -97,7 +105,6 @@ from jaxbokeh.io._render_config_schema import (
     RenderConfig,
     RenderConfigError,
 )
-from jaxbokeh.io._yaml import YamlError, read_yaml
 
 __all__ = [
     "FIT_KEYS",
@@ -230,17 +237,7 @@ def load_fit_config(
 
 
 def _read(c: _Check) -> dict:
-    try:
-        doc = read_yaml(c.path)
-    except YamlError as e:
-        raise FitConfigError(str(e)) from None
-    c.problems += [f"{c.path}: {d}" for d in doc.duplicates]
-    raw = doc.data
-    if not isinstance(raw, dict):
-        c.bad("(top level)", raw, "expected a mapping")
-        raise FitConfigError(c.problems)
-    for k in sorted(set(raw) - FIT_KEYS, key=str):
-        _unknown(c, "", k, raw[k], FIT_KEYS)
+    raw = _read_top(c, FIT_KEYS, FitConfigError)
     for k in ("render", "free"):
         if raw.get(k) is None:
             c.bad(

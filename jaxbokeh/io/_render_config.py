@@ -31,7 +31,7 @@ from jaxbokeh.io._render_config_blocks import (
     _solver,
     _window,
 )
-from jaxbokeh.io._render_config_checks import _Check, _name, _resolve, _unknown, _within
+from jaxbokeh.io._render_config_checks import _Check, _name, _read_top, _resolve, _within
 from jaxbokeh.io._render_config_schema import (
     _GRINDER_DEFAULTS as _GRINDER_DEFAULTS,  # named here for tests: GrinderParams' defaults
     _GRINDER_PARAMS as _GRINDER_PARAMS,
@@ -72,7 +72,6 @@ from jaxbokeh.io._render_config_schema import (
     SolverConfig,
 )
 from jaxbokeh.io._render_config_write import config_mapping, write_render_config
-from jaxbokeh.io._yaml import YamlError, read_yaml
 
 __all__ = [
     "ApertureConfig",
@@ -120,17 +119,7 @@ __all__ = [
 def _read(c: _Check) -> dict:
     """The top-level mapping; the YAML's own problems and a non-mapping are raised at once
     (nothing else can be checked), duplicate and unknown keys recorded."""
-    try:
-        doc = read_yaml(c.path)
-    except YamlError as e:
-        raise RenderConfigError(str(e)) from None
-    c.problems += [f"{c.path}: {d}" for d in doc.duplicates]
-    raw = doc.data
-    if not isinstance(raw, dict):
-        c.bad("(top level)", raw, "expected a mapping")
-        raise RenderConfigError(c.problems)
-    for k in sorted(set(raw) - RENDER_KEYS, key=str):
-        _unknown(c, "", k, raw[k], RENDER_KEYS)
+    raw = _read_top(c, RENDER_KEYS, RenderConfigError)
     if "lens" not in raw:
         c.bad("lens", None, "missing: the lens file to render")
     return raw

@@ -10,7 +10,7 @@ import pathlib
 
 from jaxbokeh.io._errors import show_value
 from jaxbokeh.io._render_config_schema import _SUB, DISTANCE_MAX_MM, NAME_MAX_CHARS
-from jaxbokeh.io._yaml import yaml_number
+from jaxbokeh.io._yaml import YamlError, read_yaml, yaml_number
 
 
 class _Check:
@@ -23,6 +23,24 @@ class _Check:
     def bad(self, key, value, why) -> None:
         """Record one problem (and return None: the checked value is unusable)."""
         self.problems.append(f"{self.path}: {key}: {show_value(value)}: {why}")
+
+
+def _read_top(c: _Check, known, error) -> dict:
+    """The top-level mapping of the YAML at `c.path` (render and fit configs): the YAML's
+    own problems and a non-mapping are raised at once as `error` (nothing else can be
+    checked); duplicate keys and keys not in `known` are recorded in `c`."""
+    try:
+        doc = read_yaml(c.path)
+    except YamlError as e:
+        raise error(str(e)) from None
+    c.problems += [f"{c.path}: {d}" for d in doc.duplicates]
+    raw = doc.data
+    if not isinstance(raw, dict):
+        c.bad("(top level)", raw, "expected a mapping")
+        raise error(c.problems)
+    for k in sorted(set(raw) - known, key=str):
+        _unknown(c, "", k, raw[k], known)
+    return raw
 
 
 def _unknown(c: _Check, prefix, key, value, known, see="the README"):
